@@ -1,0 +1,109 @@
+"""Name -> factory registries (controllers, tasks, forms), filled by decorators and entry points.
+
+One :class:`Registry` per kind of component. Built-in components register with a decorator when
+their module is imported; third-party packages register through a ``hitl_study.<kind>`` entry-point
+group, loaded lazily on the first lookup.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from importlib import import_module
+from importlib.metadata import entry_points
+from typing import Generic, TypeVar
+
+T = TypeVar("T")
+
+
+class Registry(Generic[T]):
+    """A named collection of factories of one kind.
+
+    Parameters
+    ----------
+    kind : str
+        Singular name used in messages (``"controller"``).
+    entry_point_group : str, optional
+        Entry-point group scanned for plugins (``"hitl_study.controllers"``).
+    builtin_modules : sequence of str
+        Modules imported on first lookup so their decorators run.
+
+    Examples
+    --------
+    >>> shapes = Registry("shape")
+    >>> @shapes.register("square")
+    ... def make_square(side=1.0):
+    ...     return side * side
+    >>> shapes.get("square")(2.0)
+    4.0
+    """
+
+    def __init__(
+        self,
+        kind: str,
+        entry_point_group: str | None = None,
+        builtin_modules: tuple[str, ...] = (),
+    ) -> None:
+        self.kind = kind
+        self.entry_point_group = entry_point_group
+        self.builtin_modules = builtin_modules
+        self._items: dict[str, T] = {}
+        self._loaded = False
+
+    def register(self, name: str) -> Callable[[T], T]:
+        """Decorator that registers ``obj`` under ``name``; a second, different object is refused."""
+
+        def decorate(obj: T) -> T:
+            existing = self._items.get(name)
+            if existing is not None and existing is not obj:
+                raise ValueError(f"{self.kind} {name!r} is already registered")
+            self._items[name] = obj
+            return obj
+
+        return decorate
+
+    def add(self, name: str, obj: T) -> T:
+        """Register ``obj`` under ``name`` (the non-decorator form)."""
+        return self.register(name)(obj)
+
+    def remove(self, name: str) -> None:
+        """Forget ``name`` (tests that register temporary components)."""
+        self._items.pop(name, None)
+
+    def _load(self) -> None:
+        if self._loaded:
+            return
+        self._loaded = True
+        for module in self.builtin_modules:
+            import_module(module)
+        if self.entry_point_group:
+            for ep in entry_points(group=self.entry_point_group):
+                if ep.name not in self._items:
+                    self._items[ep.name] = ep.load()
+
+    def get(self, name: str) -> T:
+        """Return the object registered as ``name``; ``KeyError`` naming the known ones otherwise."""
+        self._load()
+        try:
+            return self._items[name]
+        except KeyError:
+            known = ", ".join(sorted(self._items)) or "none"
+            raise KeyError(f"unknown {self.kind} {name!r} (known: {known})") from None
+
+    def names(self) -> list[str]:
+        """Sorted registered names."""
+        self._load()
+        return sorted(self._items)
+
+    def __contains__(self, name: object) -> bool:
+        self._load()
+        return name in self._items
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names())
+
+
+CONTROLLERS: Registry = Registry(
+    "controller", "hitl_study.controllers", ("hitl_study.control",)
+)
+TASKS: Registry = Registry("task", "hitl_study.tasks", ("hitl_study.sim.tasks",))
+FORMS: Registry = Registry("form", "hitl_study.forms", ("hitl_study.surveys",))
