@@ -1,0 +1,46 @@
+"""``hitl-study bench``: run every concern's benchmarks and write their figures as JSON."""
+
+from __future__ import annotations
+
+import json
+import platform
+from importlib import import_module
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from hitl_study import __version__
+from hitl_study.cli import app
+
+# Each module exposes ``run_benchmarks(quick: bool) -> dict`` of named figures.
+BENCH_MODULES = {
+    "analysis": "hitl_study.analysis.bench",
+    "sim": "hitl_study.sim.bench",
+    "policy": "hitl_study.policy.bench",
+}
+
+
+@app.command()
+def bench(
+    out: Path = typer.Option(Path("bench.json"), help="JSON file for the figures."),
+    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy)."),
+    quick: bool = typer.Option(False, help="Fewer repetitions (a smoke run)."),
+) -> None:
+    """Measure speed figures (side by side where they compare) and write them as JSON."""
+    console = Console(stderr=True)
+    results: dict = {"version": __version__, "machine": platform.platform(), "sections": {}}
+    for section, module_name in BENCH_MODULES.items():
+        if only and section not in only:
+            continue
+        try:
+            module = import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            continue
+        console.print(f"[bold]bench[/bold] {section} ...")
+        results["sections"][section] = module.run_benchmarks(quick=quick)
+    out.write_text(json.dumps(results, indent=2))
+    console.print_json(json.dumps(results))
+    console.print(f"wrote {out}")
