@@ -21,6 +21,13 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+
+
+@app.callback()
+def _root() -> None:
+    """Run and analyse within-subject user studies of robot teleoperation methods."""
+
+
 # Command modules, each owning one concern's commands. Imported for their decorators.
 COMMAND_MODULES = (
     "hitl_study.commands.study",
