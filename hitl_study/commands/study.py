@@ -1,0 +1,113 @@
+"""Study commands: ``protocol validate``, ``protocol orders``, ``run``, ``export``, ``sessions``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from hitl_study.cli import app
+from hitl_study.errors import UserInputError
+
+protocol_app = typer.Typer(help="Check protocols and show counterbalanced orders.", no_args_is_help=True)
+app.add_typer(protocol_app, name="protocol")
+
+DATA_OPTION = typer.Option(..., "--data", help="Study data directory (created when missing).")
+
+
+@protocol_app.command("validate")
+def protocol_validate(files: list[Path] = typer.Argument(..., help="Protocol YAML files.")) -> None:
+    """Validate protocol files: schema, and every controller, task and form name."""
+    from hitl_study.study.protocol import load_protocol
+
+    for path in files:
+        loaded = load_protocol(path)
+        p = loaded.protocol
+        typer.echo(
+            f"{path}: ok ({p.study}: {len(p.methods)} methods x {len(p.tasks)} tasks x "
+            f"{p.trials_per_block} trials, {p.counterbalancing.scheme})"
+        )
+
+
+@protocol_app.command("orders")
+def protocol_orders(
+    file: Path = typer.Argument(..., help="Protocol YAML file."),
+    participants: int = typer.Option(..., "--participants", min=1, help="Number of participants."),
+    fmt: str = typer.Option("table", "--format", help="table or json."),
+) -> None:
+    """Each participant's method order (participant k takes counterbalancing slot k-1)."""
+    from hitl_study.study.counterbalance import method_order
+    from hitl_study.study.protocol import load_protocol
+
+    if fmt not in ("table", "json"):
+        raise UserInputError(f"--format {fmt!r}: expected table or json")
+    p = load_protocol(file).protocol
+    methods = [m.id for m in p.methods]
+    orders = [
+        {"participant": k + 1, "order": method_order(methods, p.counterbalancing.scheme, k,
+                                                     p.counterbalancing.seed)[0]}
+        for k in range(participants)
+    ]
+    if fmt == "json":
+        typer.echo(json.dumps(orders))
+        return
+    table = Table(title=f"{p.study}: method orders ({p.counterbalancing.scheme})")
+    table.add_column("participant", justify="right")
+    for i in range(len(methods)):
+        table.add_column(f"{i + 1}")
+    for row in orders:
+        table.add_row(str(row["participant"]), *row["order"])
+    Console().print(table)
+
+
+@app.command("run")
+def run(
+    protocol: Path = typer.Argument(..., help="Protocol YAML file."),
+    participant: str = typer.Option(..., "--participant", help="Pseudonymous participant id."),
+    data: Path = DATA_OPTION,
+    resume: bool = typer.Option(False, "--resume", help="Continue this participant's unfinished session."),
+    input_: str = typer.Option("standin", "--input", help="standin (the core's deterministic stand-in)."),
+    skip_familiarization: bool = typer.Option(False, help="Skip familiarization (piloting)."),
+    tick_sleep_s: float = typer.Option(0.0, help="Stand-in only: seconds to sleep per tick."),
+) -> None:
+    """Run (or resume) one participant's session."""
+    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.runner import run_session
+    from hitl_study.study.standin import StandInApparatus, StandInRespondent
+    from hitl_study.study.store import Store
+
+    if input_ != "standin":
+        raise UserInputError(f"--input {input_!r}: expected standin")
+    loaded = load_protocol(protocol)
+    console = Console(stderr=True)
+    with Store(data) as store:
+        apparatus = StandInApparatus(loaded.protocol.control_hz, tick_sleep_s=tick_sleep_s)
+        summary = run_session(
+            loaded, store, participant, apparatus, StandInRespondent(), resume=resume,
+            synthetic=True, skip_familiarization=skip_familiarization,
+            progress=lambda line: console.print(line),
+        )
+    console.print(f"participant {participant}: session {summary.status}"
+                  f"{' (resumed)' if summary.resumed else ''}, {summary.trials_run} trials run")
+    if summary.status != "completed":
+        raise typer.Exit(3)
+
+
+@app.command("export")
+def export(
+    data: Path = DATA_OPTION,
+    out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export)."),
+    fmt: str = typer.Option("csv", "--format", help="csv or parquet."),
+) -> None:
+    """Write tidy tables (trials, answers, scores, sessions) and a data dictionary."""
+    from hitl_study.study.export import export_study
+
+    if not data.exists():
+        raise UserInputError("no such directory", path=data)
+    written = export_study(data, out, fmt)
+    for name, rows in written["rows"].items():
+        typer.echo(f"{name}: {rows} rows -> {written[name]}")
+    typer.echo(f"data dictionary -> {written['data_dictionary']}")

@@ -1,0 +1,169 @@
+"""The interfaces the session runner drives: apparatus, experimenter input and respondent.
+
+The runner knows nothing of physics, controllers or terminals: an *apparatus* (environment +
+controller + input source, stepping at the control rate) runs trials; an *experimenter* source
+delivers commands during a trial; a *respondent* fills in forms. Later layers implement them (the
+PyBullet simulation with a human or a simulated participant); :mod:`hitl_study.study.standin` is a
+small deterministic one for tests and the core's own demo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, Protocol
+
+import numpy as np
+
+
+class Command(str, Enum):
+    """Experimenter commands during a trial (and familiarization)."""
+
+    SUCCESS = "success"
+    FAILURE = "failure"
+    RESET_REQUIRED = "reset_required"
+    RESET_REQUESTED = "reset_requested"
+    PAUSE = "pause"
+    RESUME = "resume"
+    ABORT = "abort"
+    SKIP = "skip"  # ends familiarization early
+
+
+@dataclass
+class Tick:
+    """What one control tick of a trial reports.
+
+    Attributes
+    ----------
+    success, failure : bool
+        The task detected its own success, or an unrecoverable failure.
+    required_reset : str or None
+        Reason of an automatically detected required reset (object knocked over, dropped ...).
+    requested_reset : bool
+        The participant asks for a reset (a simulated participant that is stuck).
+    mode_switches : int
+        The controller's cumulative count of mode switches in this trial.
+    events : list of (kind, data)
+        Other timestamped events to log (gripper actions ...).
+    state : ndarray or None
+        One trajectory row (see :meth:`Apparatus.state_columns`).
+    """
+
+    success: bool = False
+    failure: bool = False
+    required_reset: str | None = None
+    requested_reset: bool = False
+    mode_switches: int = 0
+    events: list[tuple[str, dict]] = field(default_factory=list)
+    state: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """A finished trial as the runner recorded it (given to the respondent as experience)."""
+
+    trial: int
+    outcome: str
+    completion_time_s: float
+    resets_required: int
+    resets_requested: int
+    mode_switches: int
+
+
+@dataclass(frozen=True)
+class BlockExperience:
+    """What a participant went through in one method x task block (or a whole method)."""
+
+    method: str
+    task: str
+    trials: tuple[TrialResult, ...]
+    timeout_s: float
+
+    @property
+    def mean_time_s(self) -> float:
+        return float(np.mean([t.completion_time_s for t in self.trials])) if self.trials else 0.0
+
+    @property
+    def failures(self) -> int:
+        return sum(t.outcome != "success" for t in self.trials)
+
+    @property
+    def resets(self) -> int:
+        return sum(t.resets_required + t.resets_requested for t in self.trials)
+
+    @property
+    def mode_switches(self) -> int:
+        return sum(t.mode_switches for t in self.trials)
+
+
+class Apparatus(Protocol):
+    """Runs trials: a scene, a controller and an input source, each stepping at the control rate."""
+
+    control_hz: float
+
+    def begin_block(self, method: Any, task: Any) -> None:
+        """Prepare ``method`` (a MethodSpec) on ``task`` (a TaskSpec)."""
+
+    def familiarize(self, seconds: float, should_stop: Callable[[], bool]) -> float:
+        """Free practice for up to ``seconds``; returns the seconds spent."""
+
+    def start_trial(self, trial: int, seed: int) -> None:
+        """Put the robot home and lay the scene out from ``seed``."""
+
+    def tick(self) -> Tick:
+        """Advance one control tick."""
+
+    def reset_trial(self, kind: str) -> None:
+        """Put the scene back after a reset (``required`` or ``requested``); the clock runs on."""
+
+    def state_columns(self) -> list[str]:
+        """Names of the columns of :attr:`Tick.state`."""
+
+    def end_block(self) -> None:
+        """The block is over."""
+
+    def close(self) -> None:
+        """Release resources."""
+
+
+class Experimenter(Protocol):
+    """Delivers experimenter commands; polled once per control tick."""
+
+    def poll(self) -> list[Command]:
+        """Commands given since the last poll."""
+
+
+class Respondent(Protocol):
+    """Fills in a form through a sink (a person at the terminal, or a simulated participant)."""
+
+    synthetic: bool
+
+    def fill(self, form: Any, items: list, sink: Any, experience: BlockExperience, seed: int) -> None:
+        """Answer ``items`` of ``form``, saving each answer through ``sink`` as it is confirmed."""
+
+
+class NoExperimenter:
+    """No experimenter commands (simulated sessions)."""
+
+    def poll(self) -> list[Command]:
+        return []
+
+
+class ScriptedExperimenter:
+    """Commands at given control ticks, counted over the whole session (tests and replays).
+
+    Parameters
+    ----------
+    schedule : dict of int -> list of Command
+        Session-wide tick index (every poll is one tick) -> commands delivered then.
+    """
+
+    def __init__(self, schedule: dict[int, list[Command]]) -> None:
+        self.schedule = schedule
+        self.polls = 0
+
+    def poll(self) -> list[Command]:
+        commands = self.schedule.get(self.polls, [])
+        self.polls += 1
+        return list(commands)

@@ -1,0 +1,194 @@
+"""Export the store as tidy long tables (the only input the analysis reads).
+
+``trials`` (one row per completed trial), ``answers`` (one row per answered item of a completed
+form), ``scores`` (one row per scale of a completed form), ``sessions`` (one row per session), a data
+dictionary describing every column, and ``provenance.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from hitl_study import constants as C
+from hitl_study.errors import UserInputError
+from hitl_study.study.store import DB_NAME, Store
+
+DICTIONARY = {
+    "trials": {
+        C.STUDY: "study id from the protocol",
+        C.PARTICIPANT: "pseudonymous participant id",
+        C.SESSION: "session number in the store",
+        C.BLOCK: "1-based position of the method x task block in the session",
+        C.ORDER_POSITION: "1-based position of the method in the participant's counterbalanced order",
+        C.METHOD: "method id (the controller name unless the protocol names it)",
+        C.TASK: "task id",
+        C.TRIAL: "1-based trial number within the block",
+        C.COMPLETION_TIME_S: "seconds from start to success/failure, pauses excluded; the timeout for a timed-out trial",
+        C.SUCCESS: "1 = task completed, 0 = failure or timeout",
+        C.TIMED_OUT: "1 = the trial reached the protocol's timeout",
+        C.RESETS_REQUIRED: "resets forced by the scene (object knocked over, dropped out of reach or outside the target, stuck) or called by the experimenter",
+        C.RESETS_REQUESTED: "resets the participant asked for",
+        C.MODE_SWITCHES: "mode switches reported by the controller",
+        C.STARTED_AT: "UTC start of the trial (ISO 8601)",
+        C.ENDED_AT: "UTC end of the trial (ISO 8601)",
+        C.SYNTHETIC: "1 = simulated participant",
+    },
+    "answers": {
+        C.STUDY: "study id",
+        C.PARTICIPANT: "pseudonymous participant id",
+        C.SESSION: "session number in the store",
+        C.METHOD: "method id the form was about",
+        C.TASK: f"task id, or '{C.ALL_TASKS}' for a form given after a whole method",
+        C.FORM: "form name",
+        C.ITEM: "item id (pairwise comparisons: 'left__vs__right' of the pair as defined)",
+        C.RAW: "the answer as given",
+        C.SCORE: "the item's scored value (reverse coding applied); empty where an item has none",
+        C.RESPONSE_TIME_S: "seconds from showing the item to its confirmed answer",
+        C.SYNTHETIC: "1 = simulated participant",
+    },
+    "scores": {
+        C.STUDY: "study id",
+        C.PARTICIPANT: "pseudonymous participant id",
+        C.SESSION: "session number in the store",
+        C.METHOD: "method id",
+        C.TASK: f"task id, or '{C.ALL_TASKS}'",
+        C.FORM: "form name",
+        C.SCALE: f"scale name: Likert item id, '{C.TLX_RAW}', '{C.TLX_WEIGHTED}', NASA-TLX subscale, '{C.SUS_SCORE}'",
+        C.SCORE: "the scale's score",
+        C.SYNTHETIC: "1 = simulated participant",
+    },
+    "sessions": {
+        C.STUDY: "study id",
+        C.PARTICIPANT: "pseudonymous participant id",
+        C.SESSION: "session number in the store",
+        "status": "running, interrupted, completed or withdrawn",
+        "counterbalance_row": "row of the counterbalancing square",
+        "method_order": "the participant's method order, separated by '>'",
+        "seed": "session seed",
+        C.STARTED_AT: "UTC start",
+        C.ENDED_AT: "UTC end",
+        C.SYNTHETIC: "1 = simulated participant",
+    },
+}
+
+
+def trials_table(store: Store) -> pd.DataFrame:
+    """One row per completed trial, columns :data:`hitl_study.constants.TRIAL_COLUMNS`."""
+    rows = store.db.execute(
+        """
+        SELECT s.study, s.participant, s.id AS session, b.position AS block, s.method_order,
+               b.method, b.task, t.trial, t.completion_time_s, t.success, t.timed_out,
+               t.resets_required, t.resets_requested, t.mode_switches, t.started_at, t.ended_at,
+               s.synthetic
+        FROM trials t JOIN blocks b ON t.block_id = b.id JOIN sessions s ON t.session_id = s.id
+        WHERE t.status = 'completed'
+        ORDER BY s.id, b.position, t.trial
+        """
+    ).fetchall()
+    frame = pd.DataFrame([dict(r) for r in rows], columns=[*C.TRIAL_COLUMNS, "method_order"])
+    if len(frame):
+        frame[C.ORDER_POSITION] = [
+            json.loads(order).index(method) + 1
+            for order, method in zip(frame["method_order"], frame[C.METHOD])
+        ]
+    return frame[list(C.TRIAL_COLUMNS)]
+
+
+def answers_table(store: Store) -> pd.DataFrame:
+    """One row per answered item of a completed form, columns :data:`ANSWER_COLUMNS`."""
+    rows = store.db.execute(
+        """
+        SELECT s.study, s.participant, s.id AS session, f.method, f.task, f.form, a.item,
+               a.raw, a.score, a.response_time_s, f.synthetic
+        FROM answers a JOIN forms f ON a.form_id = f.id JOIN sessions s ON f.session_id = s.id
+        WHERE f.status = 'completed'
+        ORDER BY s.id, f.id, a.id
+        """
+    ).fetchall()
+    frame = pd.DataFrame([dict(r) for r in rows], columns=list(C.ANSWER_COLUMNS))
+    frame[C.RAW] = [json.loads(v) for v in frame[C.RAW]]
+    return frame
+
+
+def scores_table(store: Store) -> pd.DataFrame:
+    """One row per scale of a completed form, columns :data:`SCORE_COLUMNS`."""
+    records = []
+    rows = store.db.execute(
+        "SELECT s.study, s.participant, s.id AS session, f.method, f.task, f.form, f.scores, "
+        "f.synthetic FROM forms f JOIN sessions s ON f.session_id = s.id "
+        "WHERE f.status = 'completed' ORDER BY s.id, f.id"
+    )
+    for r in rows:
+        for scale, score in json.loads(r["scores"] or "{}").items():
+            records.append({
+                C.STUDY: r["study"], C.PARTICIPANT: r["participant"], C.SESSION: r["session"],
+                C.METHOD: r["method"], C.TASK: r["task"], C.FORM: r["form"], C.SCALE: scale,
+                C.SCORE: score, C.SYNTHETIC: r["synthetic"],
+            })
+    return pd.DataFrame(records, columns=list(C.SCORE_COLUMNS))
+
+
+def sessions_table(store: Store) -> pd.DataFrame:
+    rows = store.db.execute(
+        "SELECT study, participant, id AS session, status, counterbalance_row, method_order, seed, "
+        "started_at, ended_at, synthetic FROM sessions ORDER BY id"
+    ).fetchall()
+    frame = pd.DataFrame([dict(r) for r in rows], columns=list(DICTIONARY["sessions"]))
+    frame["method_order"] = [">".join(json.loads(v)) for v in frame["method_order"]]
+    return frame
+
+
+def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: str = "csv") -> dict:
+    """Write the tidy tables of a study data directory.
+
+    Parameters
+    ----------
+    data_dir : str or Path
+        A directory holding ``study.sqlite``.
+    out_dir : str or Path, optional
+        Where to write; defaults to ``data_dir / "export"``.
+    fmt : {"csv", "parquet"}
+
+    Returns
+    -------
+    dict
+        Table name -> written path, plus ``rows`` (table name -> row count).
+    """
+    data_dir = Path(data_dir)
+    if fmt not in ("csv", "parquet"):
+        raise UserInputError(f"--format {fmt!r}: expected csv or parquet")
+    if not (data_dir / DB_NAME).exists():
+        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data_dir)
+    out = Path(out_dir) if out_dir is not None else data_dir / "export"
+    out.mkdir(parents=True, exist_ok=True)
+    with Store(data_dir) as store:
+        tables = {
+            "trials": trials_table(store),
+            "answers": answers_table(store),
+            "scores": scores_table(store),
+            "sessions": sessions_table(store),
+        }
+        provenance = {s.participant: s.provenance for s in store.sessions()}
+    written: dict = {"rows": {}}
+    for name, frame in tables.items():
+        path = out / f"{name}.{fmt}"
+        if fmt == "csv":
+            frame.to_csv(path, index=False)
+        else:
+            if name == "answers":
+                frame = frame.assign(raw=frame[C.RAW].map(json.dumps))
+            frame.to_parquet(path, index=False)
+        written[name] = str(path)
+        written["rows"][name] = len(frame)
+    dictionary = pd.DataFrame(
+        [{"table": t, "column": c, "description": d} for t, cols in DICTIONARY.items()
+         for c, d in cols.items()]
+    )
+    dictionary.to_csv(out / "data_dictionary.csv", index=False)
+    written["data_dictionary"] = str(out / "data_dictionary.csv")
+    (out / "provenance.json").write_text(json.dumps(provenance, indent=2))
+    written["provenance"] = str(out / "provenance.json")
+    return written

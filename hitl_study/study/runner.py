@@ -1,0 +1,378 @@
+"""The session runner: one participant through the protocol, committing as it goes.
+
+register -> for each block: familiarization (first block of a method) -> trials -> forms -> ...
+-> done. Resuming picks up at the first unfinished trial or form; nothing committed is redone.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from hitl_study import constants as C
+from hitl_study.errors import UserInputError
+from hitl_study.study.apparatus import (
+    Apparatus,
+    BlockExperience,
+    Command,
+    Experimenter,
+    NoExperimenter,
+    Respondent,
+    TrialResult,
+)
+from hitl_study.study.counterbalance import balanced_latin_square, method_order, next_slot
+from hitl_study.study.forms import FormInterruptedError, give_form
+from hitl_study.study.protocol import LoadedProtocol, Protocol
+from hitl_study.study.provenance import session_provenance
+from hitl_study.study.store import SessionRow, Store
+
+ProgressFn = Callable[[str], None]
+
+
+class SessionAbortedError(Exception):
+    """The experimenter aborted the session; it is marked interrupted and can be resumed."""
+
+
+@dataclass(frozen=True)
+class BlockPlan:
+    """One method x task block of a participant's session (``position`` is 1-based)."""
+
+    position: int
+    method: str
+    task: str
+    familiarize: bool
+    last_of_method: bool
+
+
+@dataclass(frozen=True)
+class SessionSummary:
+    participant: str
+    status: str
+    resumed: bool
+    trials_run: int
+    method_order: list[str]
+
+
+def plan_blocks(protocol: Protocol, order: list[str]) -> list[BlockPlan]:
+    """The blocks of a session for a method ``order``, in the protocol's block order.
+
+    Tasks keep their listed order. Familiarization comes before a method's first block; the
+    after-method forms after its last.
+    """
+    tasks = [t.id for t in protocol.tasks]
+    if protocol.block_order == "method-major":
+        pairs = [(m, t) for m in order for t in tasks]
+    else:
+        pairs = [(m, t) for t in tasks for m in order]
+    first = {m: min(i for i, (mm, _) in enumerate(pairs) if mm == m) for m in order}
+    last = {m: max(i for i, (mm, _) in enumerate(pairs) if mm == m) for m in order}
+    return [
+        BlockPlan(i + 1, m, t, familiarize=first[m] == i, last_of_method=last[m] == i)
+        for i, (m, t) in enumerate(pairs)
+    ]
+
+
+def session_seed(protocol: Protocol, participant: str) -> int:
+    """A participant's session seed: fixed by the protocol seed and the pseudonymous id."""
+    sequence = np.random.SeedSequence([protocol.seed, zlib.crc32(participant.encode())])
+    return int(sequence.generate_state(1)[0])
+
+
+def square_rows(protocol: Protocol) -> int | None:
+    if protocol.counterbalancing.scheme == "balanced-latin-square":
+        return len(balanced_latin_square(len(protocol.methods)))
+    return None
+
+
+def register(
+    store: Store, loaded: LoadedProtocol, participant: str, *, resume: bool, synthetic: bool
+) -> tuple[SessionRow, bool]:
+    """Find or create the participant's session.
+
+    Returns
+    -------
+    session : SessionRow
+    resumed : bool
+
+    Raises
+    ------
+    UserInputError
+        The id has completed the study; an unfinished session exists and ``resume`` is false; or
+        ``resume`` is true and there is nothing to resume.
+    """
+    protocol = loaded.protocol
+    if not participant or not participant.replace("-", "").replace("_", "").isalnum():
+        raise UserInputError(
+            f"participant id {participant!r}: use a pseudonymous id of letters, digits, '-' or '_'"
+        )
+    study = store.get_meta("study")
+    if study is None:
+        store.set_meta("study", protocol.study)
+    elif study != protocol.study:
+        raise UserInputError(
+            f"data directory {store.data_dir} belongs to study {study!r}, the protocol is "
+            f"{protocol.study!r}"
+        )
+    existing = store.session_for(participant)
+    if existing is not None:
+        if existing.status == "completed":
+            raise UserInputError(f"participant {participant!r} has already completed this study")
+        if existing.status == "withdrawn":
+            raise UserInputError(f"participant {participant!r} was withdrawn from this study")
+        if not resume:
+            raise UserInputError(
+                f"participant {participant!r} has an unfinished session: pass --resume to continue it"
+            )
+        if existing.provenance.get("protocol_sha256") != loaded.sha256:
+            raise UserInputError(
+                f"participant {participant!r} started under another version of {loaded.path.name} "
+                "(its SHA-256 differs): resume with the protocol file the session started with"
+            )
+        store.mark_running_interrupted(existing.id)
+        store.set_session_status(existing.id, "running")
+        return existing, True
+    if resume:
+        raise UserInputError(f"participant {participant!r} has no session to resume")
+    completed, held = store.slots()
+    slot = next_slot(completed, held)
+    order, row = method_order(
+        [m.id for m in protocol.methods],
+        protocol.counterbalancing.scheme,
+        slot,
+        protocol.counterbalancing.seed,
+    )
+    seed = session_seed(protocol, participant)
+    provenance = session_provenance(loaded, counterbalance_row=row, slot=slot, seed=seed)
+    session = store.create_session(
+        participant, protocol.study, slot, row, order, seed, synthetic, provenance
+    )
+    return session, False
+
+
+class _Clock:
+    """Trial time in control ticks; paused ticks do not count."""
+
+    def __init__(self, hz: float) -> None:
+        self.hz = hz
+        self.ticks = 0
+
+    @property
+    def t(self) -> float:
+        return self.ticks / self.hz
+
+
+def run_trial(
+    store: Store,
+    session: SessionRow,
+    block_id: int,
+    plan: BlockPlan,
+    trial: int,
+    seed: int,
+    protocol: Protocol,
+    apparatus: Apparatus,
+    experimenter: Experimenter,
+) -> TrialResult:
+    """Run one trial to success, failure, timeout or abort and commit it."""
+    trial_id, attempt = store.start_trial(session.id, block_id, trial, seed)
+    apparatus.start_trial(trial, seed)
+    clock = _Clock(protocol.control_hz)
+    max_ticks = int(round(protocol.trial_timeout_s * protocol.control_hz))
+    counts = {"required": 0, "requested": 0}
+    switches = 0
+    paused = False
+    outcome: str | None = None
+    rows: list[np.ndarray] = []
+
+    def event(kind: str, **data: object) -> None:
+        store.add_event(session.id, kind, block_id=block_id, trial_id=trial_id, t_s=clock.t, data=data)
+
+    def reset(kind: str, reason: str) -> None:
+        counts[kind] += 1
+        event(C.EVENT_RESET_REQUIRED if kind == "required" else C.EVENT_RESET_REQUESTED, reason=reason)
+        apparatus.reset_trial(kind)
+
+    while outcome is None:
+        for command in experimenter.poll():
+            event(C.EVENT_COMMAND, command=command.value)
+            if command is Command.ABORT:
+                raise SessionAbortedError(f"aborted during block {plan.position}, trial {trial}")
+            if command is Command.PAUSE and not paused:
+                paused = True
+                event(C.EVENT_PAUSE)
+            elif command is Command.RESUME and paused:
+                paused = False
+                event(C.EVENT_RESUME)
+            elif command is Command.SUCCESS:
+                outcome = "success"
+            elif command is Command.FAILURE:
+                outcome = "failure"
+            elif command is Command.RESET_REQUIRED:
+                reset("required", "experimenter")
+            elif command is Command.RESET_REQUESTED:
+                reset("requested", "participant asked")
+        if outcome is not None:
+            break
+        if paused:
+            time.sleep(min(0.05, 1.0 / protocol.control_hz))
+            continue
+        report = apparatus.tick()
+        clock.ticks += 1
+        if report.state is not None:
+            rows.append(np.concatenate([[clock.t], np.asarray(report.state, dtype=float)]))
+        while report.mode_switches > switches:
+            switches += 1
+            event(C.EVENT_MODE_SWITCH, count=switches)
+        for kind, data in report.events:
+            event(kind, **data)
+        if report.success:
+            outcome = "success"
+        elif report.failure:
+            outcome = "failure"
+        elif report.required_reset:
+            reset("required", report.required_reset)
+        elif report.requested_reset:
+            reset("requested", "participant asked")
+        if outcome is None and clock.ticks >= max_ticks:
+            outcome = "timeout"
+            event(C.EVENT_TIMEOUT)
+    time_s = protocol.trial_timeout_s if outcome == "timeout" else clock.t
+    trajectory = None
+    if rows:
+        name = f"{session.participant}/b{plan.position:02d}_t{trial:02d}_a{attempt}"
+        (store.trajectory_dir / session.participant).mkdir(parents=True, exist_ok=True)
+        trajectory = store.write_trajectory(
+            name, ["t_s", *apparatus.state_columns()], np.vstack(rows)
+        )
+    store.finish_trial(
+        trial_id,
+        outcome=outcome,
+        completion_time_s=time_s,
+        resets_required=counts["required"],
+        resets_requested=counts["requested"],
+        mode_switches=switches,
+        trajectory=trajectory,
+    )
+    return TrialResult(trial, outcome, time_s, counts["required"], counts["requested"], switches)
+
+
+def _block_results(store: Store, block_id: int) -> list[TrialResult]:
+    rows = store.db.execute(
+        "SELECT * FROM trials WHERE block_id=? AND status='completed' ORDER BY trial", (block_id,)
+    )
+    return _as_results(rows)
+
+
+def _as_results(rows) -> list[TrialResult]:
+    return [
+        TrialResult(r["trial"], r["outcome"], r["completion_time_s"], r["resets_required"],
+                    r["resets_requested"], r["mode_switches"])
+        for r in rows
+    ]
+
+
+def _method_results(store: Store, session_id: int, method: str) -> list[TrialResult]:
+    rows = store.db.execute(
+        "SELECT t.* FROM trials t JOIN blocks b ON t.block_id = b.id WHERE b.session_id=? "
+        "AND b.method=? AND t.status='completed' ORDER BY b.position, t.trial",
+        (session_id, method),
+    )
+    return _as_results(rows)
+
+
+def run_session(
+    loaded: LoadedProtocol,
+    store: Store,
+    participant: str,
+    apparatus: Apparatus,
+    respondent: Respondent,
+    experimenter: Experimenter | None = None,
+    *,
+    resume: bool = False,
+    synthetic: bool = False,
+    skip_familiarization: bool = False,
+    progress: ProgressFn | None = None,
+) -> SessionSummary:
+    """Run (or resume) one participant's session.
+
+    Parameters
+    ----------
+    loaded : LoadedProtocol
+    store : Store
+    participant : str
+        Pseudonymous id.
+    apparatus, respondent, experimenter
+        See :mod:`hitl_study.study.apparatus`.
+    resume : bool
+        Continue an unfinished session (required when one exists).
+    synthetic : bool
+        The participant is simulated; every row is flagged.
+    skip_familiarization : bool
+        Skip every familiarization period (piloting).
+    progress : callable, optional
+        Receives one line per step (block started, trial finished ...).
+
+    Returns
+    -------
+    SessionSummary
+        ``status`` is ``completed`` or ``interrupted``.
+    """
+    protocol = loaded.protocol
+    experimenter = experimenter or NoExperimenter()
+    say = progress or (lambda _line: None)
+    session, resumed = register(store, loaded, participant, resume=resume, synthetic=synthetic)
+    trials_run = 0
+    try:
+        for plan in plan_blocks(protocol, session.method_order):
+            method, task = protocol.method(plan.method), protocol.task(plan.task)
+            block_id = store.start_block(session.id, plan.position, plan.method, plan.task)
+            done = store.completed_trials(block_id)
+            apparatus.begin_block(method, task)
+            if plan.familiarize and not store.has_event(
+                session.id, "familiarization", "method", plan.method
+            ):
+                seconds = 0.0
+                if protocol.familiarization_s > 0 and not skip_familiarization:
+                    say(f"familiarization with {plan.method} ({protocol.familiarization_s:g} s)")
+                    seconds = apparatus.familiarize(
+                        protocol.familiarization_s,
+                        lambda: Command.SKIP in experimenter.poll(),
+                    )
+                store.add_event(session.id, "familiarization", block_id=block_id,
+                                data={"method": plan.method, "seconds": seconds})
+            for trial in range(1, protocol.trials_per_block + 1):
+                if trial in done:
+                    continue
+                seed = protocol.trial_seed(plan.task, trial)
+                result = run_trial(store, session, block_id, plan, trial, seed, protocol,
+                                   apparatus, experimenter)
+                trials_run += 1
+                say(f"block {plan.position} {plan.method} x {plan.task} trial {trial}: "
+                    f"{result.outcome} in {result.completion_time_s:.1f} s")
+            apparatus.end_block()
+            experience = BlockExperience(plan.method, plan.task,
+                                         tuple(_block_results(store, block_id)),
+                                         protocol.trial_timeout_s)
+            for ref in protocol.forms.after_block:
+                give_form(store, session, plan.method, plan.task, ref, respondent, experience,
+                          base_dir=loaded.path.parent)
+            if plan.last_of_method:
+                method_trials = tuple(_method_results(store, session.id, plan.method))
+                whole = BlockExperience(plan.method, C.ALL_TASKS, method_trials,
+                                        protocol.trial_timeout_s)
+                for ref in protocol.forms.after_method:
+                    give_form(store, session, plan.method, C.ALL_TASKS, ref, respondent, whole,
+                              base_dir=loaded.path.parent)
+            store.complete_block(block_id)
+    except (SessionAbortedError, FormInterruptedError) as exc:
+        store.set_session_status(session.id, "interrupted", note=str(exc))
+        say(f"session interrupted: {exc}")
+        return SessionSummary(participant, "interrupted", resumed, trials_run, session.method_order)
+    except BaseException:
+        store.set_session_status(session.id, "interrupted", note="stopped by an error or Ctrl-C")
+        raise
+    store.set_session_status(session.id, "completed")
+    return SessionSummary(participant, "completed", resumed, trials_run, session.method_order)

@@ -1,0 +1,461 @@
+"""The study store: one SQLite file per study data directory, committed as things happen.
+
+Every finished trial, every event and every form answer is its own transaction (WAL journal,
+``synchronous=FULL``), so killing the process at any moment loses at most the trial in progress.
+A trial row is written when the trial starts (``status='running'``) and completed when it ends; a
+resumed session marks running rows ``interrupted`` (kept for audit) and reruns that trial as a new
+attempt, so every trial ends up completed exactly once. Per-trial trajectories are compressed NumPy
+files under ``trajectories/``, referenced from the trial row.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hitl_study.errors import UserInputError
+
+SCHEMA_VERSION = 1
+DB_NAME = "study.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS participants (
+    id TEXT PRIMARY KEY, created_at TEXT NOT NULL, synthetic INTEGER NOT NULL DEFAULT 0
+);
+CREATE TABLE IF NOT EXISTS sessions (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    participant TEXT NOT NULL UNIQUE REFERENCES participants(id),
+    study TEXT NOT NULL,
+    status TEXT NOT NULL,              -- running | interrupted | completed | withdrawn
+    slot INTEGER NOT NULL,             -- counterbalancing slot
+    counterbalance_row INTEGER NOT NULL,
+    method_order TEXT NOT NULL,        -- JSON list
+    seed INTEGER NOT NULL,
+    synthetic INTEGER NOT NULL DEFAULT 0,
+    provenance TEXT NOT NULL,          -- JSON
+    started_at TEXT NOT NULL,
+    ended_at TEXT,
+    note TEXT
+);
+CREATE TABLE IF NOT EXISTS blocks (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    position INTEGER NOT NULL,
+    method TEXT NOT NULL,
+    task TEXT NOT NULL,
+    status TEXT NOT NULL,              -- running | completed
+    started_at TEXT NOT NULL,
+    ended_at TEXT,
+    UNIQUE (session_id, position)
+);
+CREATE TABLE IF NOT EXISTS trials (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    block_id INTEGER NOT NULL REFERENCES blocks(id),
+    trial INTEGER NOT NULL,
+    attempt INTEGER NOT NULL,
+    seed INTEGER NOT NULL,
+    status TEXT NOT NULL,              -- running | completed | interrupted
+    outcome TEXT,                      -- success | failure | timeout
+    completion_time_s REAL,
+    success INTEGER,
+    timed_out INTEGER,
+    resets_required INTEGER,
+    resets_requested INTEGER,
+    mode_switches INTEGER,
+    trajectory TEXT,
+    started_at TEXT NOT NULL,
+    ended_at TEXT,
+    UNIQUE (block_id, trial, attempt)
+);
+CREATE UNIQUE INDEX IF NOT EXISTS one_completed_trial
+    ON trials (block_id, trial) WHERE status = 'completed';
+CREATE TABLE IF NOT EXISTS events (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    block_id INTEGER,
+    trial_id INTEGER,
+    kind TEXT NOT NULL,
+    t_s REAL,                          -- trial time (control ticks / rate) when in a trial
+    at TEXT NOT NULL,
+    data TEXT NOT NULL                 -- JSON
+);
+CREATE TABLE IF NOT EXISTS forms (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    method TEXT NOT NULL,
+    task TEXT NOT NULL,
+    form TEXT NOT NULL,
+    status TEXT NOT NULL,              -- running | completed
+    synthetic INTEGER NOT NULL DEFAULT 0,
+    presentation TEXT NOT NULL,        -- JSON: options, seed, concrete items
+    scores TEXT,                       -- JSON scale -> score
+    started_at TEXT NOT NULL,
+    completed_at TEXT,
+    UNIQUE (session_id, method, task, form)
+);
+CREATE TABLE IF NOT EXISTS answers (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    form_id INTEGER NOT NULL REFERENCES forms(id),
+    item TEXT NOT NULL,
+    raw TEXT NOT NULL,                 -- JSON value as given
+    score REAL,
+    response_time_s REAL,
+    answered_at TEXT NOT NULL,
+    revisions INTEGER NOT NULL DEFAULT 0,
+    UNIQUE (form_id, item)
+);
+"""
+
+
+def now_iso() -> str:
+    """UTC timestamp with milliseconds, ISO 8601."""
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+@dataclass(frozen=True)
+class SessionRow:
+    id: int
+    participant: str
+    study: str
+    status: str
+    slot: int
+    counterbalance_row: int
+    method_order: list[str]
+    seed: int
+    synthetic: bool
+    provenance: dict
+
+
+class Store:
+    """The SQLite store of one study data directory.
+
+    Parameters
+    ----------
+    data_dir : str or Path
+        Created when missing. Holds ``study.sqlite`` and ``trajectories/``.
+
+    Raises
+    ------
+    UserInputError
+        When the directory holds a store of another schema version, or a file that is not one.
+    """
+
+    def __init__(self, data_dir: str | Path) -> None:
+        self.data_dir = Path(data_dir)
+        if self.data_dir.exists() and not self.data_dir.is_dir():
+            raise UserInputError("is not a directory", path=self.data_dir)
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.path = self.data_dir / DB_NAME
+        self.trajectory_dir = self.data_dir / "trajectories"
+        try:
+            self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            self.db.row_factory = sqlite3.Row
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=FULL")
+            self.db.execute("PRAGMA foreign_keys=ON")
+            self._migrate()
+        except sqlite3.DatabaseError as exc:
+            raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
+
+    # --- schema -------------------------------------------------------------------------------
+    def _migrate(self) -> None:
+        row = None
+        tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if "meta" in tables:
+            row = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        if row is None:
+            if tables - {"meta", "sqlite_sequence"}:
+                raise UserInputError("database has tables but no schema version", path=self.path)
+            with self.transaction():
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        self.db.execute(statement)
+                self.db.execute(
+                    "INSERT INTO meta (key, value) VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
+                )
+            return
+        version = int(row[0])
+        if version != SCHEMA_VERSION:
+            raise UserInputError(
+                f"store schema version {version}, this hitl_study reads version {SCHEMA_VERSION}",
+                path=self.path,
+            )
+
+    def transaction(self) -> "_Transaction":
+        """Context manager for one committed unit of work."""
+        return _Transaction(self.db)
+
+    def close(self) -> None:
+        self.db.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- meta ---------------------------------------------------------------------------------
+    def get_meta(self, key: str) -> str | None:
+        row = self.db.execute("SELECT value FROM meta WHERE key=?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self.transaction():
+            self.db.execute(
+                "INSERT INTO meta (key, value) VALUES (?, ?) "
+                "ON CONFLICT(key) DO UPDATE SET value=excluded.value",
+                (key, value),
+            )
+
+    # --- sessions -----------------------------------------------------------------------------
+    def session_for(self, participant: str) -> SessionRow | None:
+        row = self.db.execute("SELECT * FROM sessions WHERE participant=?", (participant,)).fetchone()
+        return None if row is None else _session(row)
+
+    def sessions(self) -> list[SessionRow]:
+        return [_session(r) for r in self.db.execute("SELECT * FROM sessions ORDER BY id")]
+
+    def slots(self) -> tuple[list[int], list[int]]:
+        """(completed slots, slots held by running or interrupted sessions)."""
+        completed, held = [], []
+        for row in self.db.execute("SELECT slot, status FROM sessions"):
+            if row["status"] == "completed":
+                completed.append(row["slot"])
+            elif row["status"] in ("running", "interrupted"):
+                held.append(row["slot"])
+        return completed, held
+
+    def create_session(
+        self,
+        participant: str,
+        study: str,
+        slot: int,
+        counterbalance_row: int,
+        method_order: list[str],
+        seed: int,
+        synthetic: bool,
+        provenance: dict,
+    ) -> SessionRow:
+        with self.transaction():
+            self.db.execute(
+                "INSERT OR IGNORE INTO participants (id, created_at, synthetic) VALUES (?, ?, ?)",
+                (participant, now_iso(), int(synthetic)),
+            )
+            self.db.execute(
+                "INSERT INTO sessions (participant, study, status, slot, counterbalance_row, "
+                "method_order, seed, synthetic, provenance, started_at) "
+                "VALUES (?, ?, 'running', ?, ?, ?, ?, ?, ?, ?)",
+                (participant, study, slot, counterbalance_row, json.dumps(method_order), seed,
+                 int(synthetic), json.dumps(provenance), now_iso()),
+            )
+        return self.session_for(participant)  # type: ignore[return-value]
+
+    def set_session_status(self, session_id: int, status: str, note: str | None = None) -> None:
+        ended = now_iso() if status in ("completed", "withdrawn") else None
+        with self.transaction():
+            self.db.execute(
+                "UPDATE sessions SET status=?, ended_at=COALESCE(?, ended_at), "
+                "note=COALESCE(?, note) WHERE id=?",
+                (status, ended, note, session_id),
+            )
+
+    def mark_running_interrupted(self, session_id: int) -> int:
+        """Mark the session's unfinished trials interrupted (on resume); returns how many."""
+        with self.transaction():
+            cursor = self.db.execute(
+                "UPDATE trials SET status='interrupted', ended_at=? "
+                "WHERE session_id=? AND status='running'",
+                (now_iso(), session_id),
+            )
+        return cursor.rowcount
+
+    # --- blocks -------------------------------------------------------------------------------
+    def block(self, session_id: int, position: int) -> sqlite3.Row | None:
+        return self.db.execute(
+            "SELECT * FROM blocks WHERE session_id=? AND position=?", (session_id, position)
+        ).fetchone()
+
+    def start_block(self, session_id: int, position: int, method: str, task: str) -> int:
+        existing = self.block(session_id, position)
+        if existing is not None:
+            if (existing["method"], existing["task"]) != (method, task):
+                raise UserInputError(
+                    f"block {position} of this session was {existing['method']} x "
+                    f"{existing['task']}, the protocol now says {method} x {task}: the protocol "
+                    "changed since the session started"
+                )
+            return int(existing["id"])
+        with self.transaction():
+            cursor = self.db.execute(
+                "INSERT INTO blocks (session_id, position, method, task, status, started_at) "
+                "VALUES (?, ?, ?, ?, 'running', ?)",
+                (session_id, position, method, task, now_iso()),
+            )
+        return int(cursor.lastrowid)
+
+    def complete_block(self, block_id: int) -> None:
+        with self.transaction():
+            self.db.execute(
+                "UPDATE blocks SET status='completed', ended_at=? WHERE id=?", (now_iso(), block_id)
+            )
+
+    # --- trials -------------------------------------------------------------------------------
+    def completed_trials(self, block_id: int) -> set[int]:
+        rows = self.db.execute(
+            "SELECT trial FROM trials WHERE block_id=? AND status='completed'", (block_id,)
+        )
+        return {r[0] for r in rows}
+
+    def start_trial(self, session_id: int, block_id: int, trial: int, seed: int) -> tuple[int, int]:
+        """Insert a running trial attempt; returns (trial row id, attempt number)."""
+        with self.transaction():
+            row = self.db.execute(
+                "SELECT COALESCE(MAX(attempt), 0) FROM trials WHERE block_id=? AND trial=?",
+                (block_id, trial),
+            ).fetchone()
+            attempt = int(row[0]) + 1
+            cursor = self.db.execute(
+                "INSERT INTO trials (session_id, block_id, trial, attempt, seed, status, started_at) "
+                "VALUES (?, ?, ?, ?, ?, 'running', ?)",
+                (session_id, block_id, trial, attempt, seed, now_iso()),
+            )
+        return int(cursor.lastrowid), attempt
+
+    def finish_trial(
+        self,
+        trial_id: int,
+        *,
+        outcome: str,
+        completion_time_s: float,
+        resets_required: int,
+        resets_requested: int,
+        mode_switches: int,
+        trajectory: str | None,
+    ) -> None:
+        with self.transaction():
+            self.db.execute(
+                "UPDATE trials SET status='completed', outcome=?, completion_time_s=?, success=?, "
+                "timed_out=?, resets_required=?, resets_requested=?, mode_switches=?, trajectory=?, "
+                "ended_at=? WHERE id=?",
+                (outcome, completion_time_s, int(outcome == "success"), int(outcome == "timeout"),
+                 resets_required, resets_requested, mode_switches, trajectory, now_iso(), trial_id),
+            )
+
+    def write_trajectory(self, name: str, columns: list[str], rows: np.ndarray) -> str:
+        """Write a trajectory atomically as ``trajectories/<name>.npz``; returns the relative path."""
+        self.trajectory_dir.mkdir(exist_ok=True)
+        final = self.trajectory_dir / f"{name}.npz"
+        temp = final.with_suffix(".tmp.npz")
+        np.savez_compressed(temp, columns=np.array(columns), data=np.asarray(rows, dtype=np.float64))
+        os.replace(temp, final)
+        return str(final.relative_to(self.data_dir))
+
+    # --- events -------------------------------------------------------------------------------
+    def add_event(
+        self,
+        session_id: int,
+        kind: str,
+        *,
+        block_id: int | None = None,
+        trial_id: int | None = None,
+        t_s: float | None = None,
+        data: dict | None = None,
+    ) -> None:
+        with self.transaction():
+            self.db.execute(
+                "INSERT INTO events (session_id, block_id, trial_id, kind, t_s, at, data) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (session_id, block_id, trial_id, kind, t_s, now_iso(), json.dumps(data or {})),
+            )
+
+    def has_event(self, session_id: int, kind: str, data_key: str, value: Any) -> bool:
+        rows = self.db.execute(
+            "SELECT data FROM events WHERE session_id=? AND kind=?", (session_id, kind)
+        )
+        return any(json.loads(r[0]).get(data_key) == value for r in rows)
+
+    # --- forms and answers ---------------------------------------------------------------------
+    def form_row(self, session_id: int, method: str, task: str, form: str) -> sqlite3.Row | None:
+        return self.db.execute(
+            "SELECT * FROM forms WHERE session_id=? AND method=? AND task=? AND form=?",
+            (session_id, method, task, form),
+        ).fetchone()
+
+    def start_form(
+        self, session_id: int, method: str, task: str, form: str, presentation: dict, synthetic: bool
+    ) -> int:
+        existing = self.form_row(session_id, method, task, form)
+        if existing is not None:
+            return int(existing["id"])
+        with self.transaction():
+            cursor = self.db.execute(
+                "INSERT INTO forms (session_id, method, task, form, status, synthetic, presentation, "
+                "started_at) VALUES (?, ?, ?, ?, 'running', ?, ?, ?)",
+                (session_id, method, task, form, int(synthetic), json.dumps(presentation), now_iso()),
+            )
+        return int(cursor.lastrowid)
+
+    def save_answer(
+        self, form_id: int, item: str, raw: Any, score: float | None, response_time_s: float
+    ) -> None:
+        """Commit one answer; answering an item again (going back) replaces it and counts a revision."""
+        with self.transaction():
+            self.db.execute(
+                "INSERT INTO answers (form_id, item, raw, score, response_time_s, answered_at) "
+                "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT(form_id, item) DO UPDATE SET "
+                "raw=excluded.raw, score=excluded.score, response_time_s=excluded.response_time_s, "
+                "answered_at=excluded.answered_at, revisions=answers.revisions + 1",
+                (form_id, item, json.dumps(raw), score, response_time_s, now_iso()),
+            )
+
+    def answers(self, form_id: int) -> dict[str, tuple[Any, float | None]]:
+        rows = self.db.execute(
+            "SELECT item, raw, response_time_s FROM answers WHERE form_id=? ORDER BY id", (form_id,)
+        )
+        return {r["item"]: (json.loads(r["raw"]), r["response_time_s"]) for r in rows}
+
+    def complete_form(self, form_id: int, scores: dict[str, float]) -> None:
+        with self.transaction():
+            self.db.execute(
+                "UPDATE forms SET status='completed', scores=?, completed_at=? WHERE id=?",
+                (json.dumps(scores), now_iso(), form_id),
+            )
+
+    def form_completed(self, form_id: int) -> bool:
+        row = self.db.execute("SELECT status FROM forms WHERE id=?", (form_id,)).fetchone()
+        return row is not None and row[0] == "completed"
+
+
+class _Transaction:
+    def __init__(self, db: sqlite3.Connection) -> None:
+        self.db = db
+
+    def __enter__(self) -> None:
+        self.db.execute("BEGIN IMMEDIATE")
+
+    def __exit__(self, exc_type: object, *rest: object) -> None:
+        self.db.execute("ROLLBACK" if exc_type else "COMMIT")
+
+
+def _session(row: sqlite3.Row) -> SessionRow:
+    return SessionRow(
+        id=row["id"],
+        participant=row["participant"],
+        study=row["study"],
+        status=row["status"],
+        slot=row["slot"],
+        counterbalance_row=row["counterbalance_row"],
+        method_order=json.loads(row["method_order"]),
+        seed=row["seed"],
+        synthetic=bool(row["synthetic"]),
+        provenance=json.loads(row["provenance"]),
+    )

@@ -1,0 +1,52 @@
+"""Fixtures of the study-core tests: names of their own in the registries, small protocols."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hitl_study.registry import CONTROLLERS, TASKS
+
+TEST_CONTROLLERS = ("core_alpha", "core_beta", "core_gamma")
+TEST_TASKS = ("core_reach", "core_place")
+
+
+def _register() -> None:
+    for name in TEST_CONTROLLERS:
+        if name not in CONTROLLERS:
+            CONTROLLERS.add(name, object())
+    for name in TEST_TASKS:
+        if name not in TASKS:
+            TASKS.add(name, object())
+
+
+@pytest.fixture(autouse=True)
+def core_names():
+    _register()
+    yield
+
+
+PROTOCOL = """\
+study: core_test
+methods:
+  - controller: core_alpha
+  - controller: core_beta
+  - controller: core_gamma
+tasks:
+  - task: core_reach
+  - task: core_place
+trials_per_block: 2
+familiarization_s: 1
+trial_timeout_s: 20
+forms:
+  after_block: [likert_teleop]
+  after_method: [sus]
+"""
+
+
+@pytest.fixture
+def protocol_file(tmp_path: Path) -> Path:
+    path = tmp_path / "protocol.yaml"
+    path.write_text(PROTOCOL)
+    return path
