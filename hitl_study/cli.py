@@ -50,7 +50,7 @@ for _module in COMMAND_MODULES:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app, turning user-input errors into one line and exit status 2."""
     try:
-        app(args=argv, standalone_mode=False)
+        result = app(args=argv, standalone_mode=False)
     except UserInputError as exc:
         typer.echo(f"error: {exc.one_line()}", err=True)
         return 2
@@ -69,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
             exc.show()
             return exc.exit_code
         raise
-    return 0
+    # click returns a command's exit code (typer.Exit) in non-standalone mode
+    return result if isinstance(result, int) else 0
 
 
 if __name__ == "__main__":
