@@ -1,0 +1,177 @@
+"""``point_and_go``: reference-frame reallocation (Wang et al. 2025), two modes on a 3-axis stick.
+
+Mode 0 ("point and go"): forward/back drives along the gripper's pointing axis projected onto the
+base's horizontal plane, left/right sweeps the wrist about the base's vertical axis (the end effector
+keeps its position), twist drives along base z. Mode 1 ("orient"): stick rotates the tool about its
+own x / y axes (pitch / yaw of the pointing direction), twist rolls it about the pointing axis.
+
+References
+----------
+.. [1] Wang et al. (2025). Point and Go: intuitive reference frame reallocation in mode switching
+   for assisted teleoperation. REFERENCE section 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.control.base import (
+    DOF_GRIPPER,
+    DOF_HEADING,
+    DOF_POS_X,
+    DOF_POS_Y,
+    DOF_POS_Z,
+    DOF_ROT_X,
+    DOF_ROT_Y,
+    DOF_ROT_Z,
+    Controller,
+    ControllerConfig,
+    gripper_command,
+    param,
+)
+from hitl_study.devices.base import AXIS_TWIST, AXIS_X, AXIS_Y, DeviceState, apply_dead_zone
+from hitl_study.errors import UserInputError
+from hitl_study.registry import CONTROLLERS
+from hitl_study.sim.state import RobotState, TwistCommand
+
+POINT_AND_GO, ORIENT = 0, 1
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class PointAndGoConfig(ControllerConfig):
+    """Settings of :class:`PointAndGoController` (gains and dead zones; speeds within the caps)."""
+
+    forward_speed: float = param(0.05, "m/s along the horizontal pointing axis at full stick", gt=0.0)
+    vertical_speed: float = param(0.048, "m/s along base z at full twist (mode 0)", gt=0.0)
+    sweep_rate: float = param(
+        0.3, "rad/s about base z at full stick x; > 0: stick right turns clockwise seen from above")
+    twist_dead_zone: float = param(0.5, "twist dead zone, rescaled outside", ge=0.0, lt=1.0)
+    keep_flat: bool = param(True, "PD on the last joint keeps the tool x axis level")
+    keep_flat_kp: float = param(3.0, "keep-flat proportional gain, 1/s", ge=0.0)
+    keep_flat_kd: float = param(1.0, "keep-flat derivative gain (dimensionless)", ge=0.0)
+    keep_flat_modes: tuple[int, ...] = param((0,), "modes in which keep-flat runs")
+    min_horizontal: float = param(
+        0.2, "below this horizontal length of the pointing axis, steer by the tool y axis",
+        gt=0.0, lt=1.0)
+
+    def validate(self) -> None:
+        for mode in self.keep_flat_modes:
+            if mode not in (POINT_AND_GO, ORIENT):
+                raise UserInputError(
+                    f"controller parameter 'keep_flat_modes' = {list(self.keep_flat_modes)!r}: "
+                    "expected modes 0 and/or 1")
+
+
+def pointing_heading(rotation: np.ndarray, min_horizontal: float = 0.2) -> np.ndarray:
+    """Unit horizontal direction of "forward" for a tool orientation.
+
+    Parameters
+    ----------
+    rotation : ndarray, shape (3, 3)
+        Tool orientation in the base frame (columns: tool x, y, z axes).
+    min_horizontal : float
+        When the pointing axis (tool z) has a horizontal part shorter than this, the gripper points
+        almost straight down or up and the tool y axis steers instead.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Unit vector with zero z component.
+
+    Notes
+    -----
+    Normally ``h = P z / |P z|`` with ``P = diag(1, 1, 0)``. Near vertical, ``h = -sign(z_z) P y``
+    (normalised): for a right-handed tool frame whose x axis is level this is the limit of ``P z``
+    as the gripper pitches through vertical, so forward keeps its meaning there.
+    """
+    z_axis, y_axis = rotation[:, 2], rotation[:, 1]
+    horizontal = np.array([z_axis[0], z_axis[1], 0.0])
+    if np.linalg.norm(horizontal) < min_horizontal:
+        sign = -1.0 if z_axis[2] < 0 else 1.0
+        fallback = -sign * np.array([y_axis[0], y_axis[1], 0.0])
+        if np.linalg.norm(fallback) > 1e-9:
+            horizontal = fallback
+    norm = np.linalg.norm(horizontal)
+    return horizontal / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+
+
+def tool_x_tilt(rotation: np.ndarray) -> float:
+    """Elevation of the tool x axis above the base's horizontal plane, radians (0 = flat)."""
+    return math.asin(float(np.clip(rotation[2, 0], -1.0, 1.0)))
+
+
+@CONTROLLERS.register("point_and_go")
+class PointAndGoController(Controller):
+    """Wang et al.'s Point-and-Go on a 3-axis stick.
+
+    Notes
+    -----
+    With ``R`` the tool orientation, ``h`` = :func:`pointing_heading`, ``t`` the twist after its
+    dead zone (``twist_dead_zone``, rescaled):
+
+    - mode 0: ``linear = forward_speed * y * h + vertical_speed * t * e_z``;
+      ``angular = R^T (0, 0, -sweep_rate * x)`` (a yaw about base z written in the tool frame; no
+      linear part, so the end effector keeps its position) plus the keep-flat roll.
+    - mode 1: ``angular = c_ang * (y, -x, -t)`` about tool x, y, z (same signs as Cartesian's
+      orientation mode), ``linear = 0``.
+
+    Keep-flat (our reading of "a PD on the last joint, kp 3, kd 1"): the last joint's axis is the
+    tool z axis, so the PD is written as a tool-frame roll rate
+    ``omega_z = -s * (kp * e + kd * de/dt)`` with ``e`` = :func:`tool_x_tilt` and
+    ``s = clip(y_z / 0.1, -1, 1)`` (``y_z`` = the tool y axis' vertical component, the roll's
+    authority over the tilt; it fades the loop out when the gripper points straight down, where x
+    is level anyway). ``de/dt`` is a finite difference between ticks. It runs in the modes listed
+    in ``keep_flat_modes`` (default: mode 0 only, so a roll made in mode 1 is the user's).
+    """
+
+    config_class = PointAndGoConfig
+    mode_names = ("point_and_go", "orient")
+    description = "Wang et al. 2025: pointing-axis translation + wrist sweep; tool-frame rotation"
+
+    def reset(self) -> None:
+        super().reset()
+        self._last_tilt: tuple[float, float] | None = None  # (time_s, tilt)
+
+    def _keep_flat(self, rotation: np.ndarray, time_s: float) -> float:
+        cfg = self.config
+        tilt = tool_x_tilt(rotation)
+        rate = 0.0
+        if self._last_tilt is not None and time_s > self._last_tilt[0]:
+            rate = (tilt - self._last_tilt[1]) / (time_s - self._last_tilt[0])
+        self._last_tilt = (time_s, tilt)
+        authority = float(np.clip(rotation[2, 1] / 0.1, -1.0, 1.0))
+        return -authority * (cfg.keep_flat_kp * tilt + cfg.keep_flat_kd * rate)
+
+    def command(self, device: DeviceState, state: RobotState) -> TwistCommand:
+        cfg = self.config
+        rotation = Rotation.from_quat(state.ee_quaternion).as_matrix()
+        x, y = device.axis(AXIS_X), device.axis(AXIS_Y)
+        twist = apply_dead_zone(device.axis(AXIS_TWIST), cfg.twist_dead_zone)
+        if self.mode == POINT_AND_GO:
+            heading = pointing_heading(rotation, cfg.min_horizontal)
+            linear = cfg.forward_speed * y * heading + cfg.vertical_speed * twist * _UP
+            angular = rotation.T @ (_UP * (-cfg.sweep_rate * x))
+        else:
+            linear = np.zeros(3)
+            angular = np.asarray(cfg.angular_cap) * np.array([y, -x, -twist])
+        user_rolls = self.mode == ORIENT and twist != 0.0
+        if cfg.keep_flat and self.mode in cfg.keep_flat_modes and not user_rolls:
+            angular = angular + np.array([0.0, 0.0, self._keep_flat(rotation, state.time_s)])
+        else:
+            self._last_tilt = None
+        return TwistCommand(linear=linear, angular=angular, gripper=gripper_command(device))
+
+    def axes_used(self, mode: int) -> tuple[str, ...]:
+        self._check_mode(mode)
+        return (AXIS_X, AXIS_Y, AXIS_TWIST)
+
+    def dofs(self, mode: int) -> tuple[str, ...]:
+        self._check_mode(mode)
+        if mode == POINT_AND_GO:
+            return (DOF_POS_X, DOF_POS_Y, DOF_POS_Z, DOF_HEADING, DOF_GRIPPER)
+        return (DOF_ROT_X, DOF_ROT_Y, DOF_ROT_Z, DOF_GRIPPER)

@@ -1,0 +1,229 @@
+"""Shared orientation control (HITL-D's control law): the user translates, a source orients.
+
+The user's translation passes through untouched, so the assistance can never translate the end
+effector; an :class:`~hitl_study.control.sources.OrientationSource` proposes a target orientation
+and a proportional law on the tool-frame rotation error turns the tool towards it. The user's own
+rotation axes, when the device has them, are summed with the law's command (not arbitrated).
+
+References
+----------
+REFERENCE section 2 (HITL-D shared control, the orientation law and its constants).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.control.base import (
+    DOF_GRIPPER,
+    DOF_POS_X,
+    DOF_POS_Y,
+    DOF_POS_Z,
+    DOF_ROT_X,
+    DOF_ROT_Y,
+    DOF_ROT_Z,
+    Controller,
+    ControllerConfig,
+    gripper_command,
+    param,
+)
+from hitl_study.control.sources import AsyncTargets, OrientationSource, resolve_source, timed_target
+from hitl_study.devices.base import (
+    AXIS_RX,
+    AXIS_RY,
+    AXIS_RZ,
+    AXIS_TWIST,
+    AXIS_X,
+    AXIS_Y,
+    AXIS_Z,
+    DeviceState,
+)
+from hitl_study.errors import UserInputError
+from hitl_study.registry import CONTROLLERS
+from hitl_study.sim.state import RobotState, TwistCommand
+
+# The study code: 0.05 per degree of error, times 0.5 before the caps -> 0.025 * 180 / pi per
+# radian (our reading, REFERENCE section 2).
+DEFAULT_GAIN = 0.025 * 180.0 / math.pi
+DEFAULT_DEAD_BAND_DEG = 0.5
+
+
+def orientation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Rotation error in the tool frame: ``rotvec(R_current^-1 R_target)``, radians.
+
+    Parameters
+    ----------
+    current, target : ndarray, shape (3, 3)
+        Current and target tool orientations in the base frame.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Axis * angle (angle in [0, pi]) about the current tool x, y, z axes; rotating the tool by
+        it (right-multiplied, tool frame) reaches the target.
+    """
+    return Rotation.from_matrix(np.asarray(current).T @ np.asarray(target)).as_rotvec()
+
+
+def orientation_law(
+    current: np.ndarray,
+    target: np.ndarray,
+    gain: float = DEFAULT_GAIN,
+    dead_band_rad: float = math.radians(DEFAULT_DEAD_BAND_DEG),
+    caps: Sequence[float] = (0.5, 0.3, 0.5),
+) -> np.ndarray:
+    """Tool-frame angular velocity towards a target orientation.
+
+    Parameters
+    ----------
+    current, target : ndarray, shape (3, 3)
+        Tool orientations in the base frame.
+    gain : float
+        K, 1/s.
+    dead_band_rad : float
+        Per-axis dead band: error components smaller than this in magnitude are zeroed.
+    caps : sequence of 3 float
+        rad/s caps about tool x, y, z (each component clipped).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``omega_i = clip(K * e_i * [|e_i| >= dead_band], -cap_i, cap_i)`` with
+        ``e = rotvec(R_current^-1 R_target)``, rad/s about the tool axes.
+    """
+    error = orientation_error(current, target)
+    error = np.where(np.abs(error) >= dead_band_rad, error, 0.0)
+    caps = np.asarray(caps, dtype=float)
+    return np.clip(gain * error, -caps, caps)
+
+
+@dataclass(frozen=True)
+class SharedOrientationConfig(ControllerConfig):
+    """Settings of :class:`SharedOrientationController`."""
+
+    gain: float = param(DEFAULT_GAIN, "K of the orientation law, 1/s (our reading: ~1.43)", ge=0.0)
+    dead_band_deg: float = param(DEFAULT_DEAD_BAND_DEG, "per-axis dead band of the error, deg", ge=0.0)
+    asynchronous: bool = param(
+        False, "run the source in a background thread, holding its last target")
+    twist_z_scale: float = param(0.6, "factor on twist for linear z", ge=0.0, le=1.0)
+    source: str = param("hold", "'hold', 'fixed' or 'module:factory' returning an OrientationSource")
+    target_quaternion: tuple[float, float, float, float] | None = param(
+        None, "xyzw target of source 'fixed'")
+
+    def validate(self) -> None:
+        q = self.target_quaternion
+        if q is not None and not math.isclose(float(np.linalg.norm(q)), 1.0, abs_tol=1e-3):
+            raise UserInputError(
+                f"controller parameter 'target_quaternion' = {list(q)!r}: expected a unit quaternion")
+
+
+@CONTROLLERS.register("shared_orientation")
+class SharedOrientationController(Controller):
+    """User translation + source-driven orientation, one mode, assistance on a toggle button.
+
+    Parameters
+    ----------
+    config : SharedOrientationConfig, optional
+    source : OrientationSource, optional
+        Replaces the source named in ``config.source`` (a policy object built by the caller).
+    observation_fn : callable, optional
+        ``RobotState -> observation`` handed to the source, called in the control thread each tick
+        (a camera capture); default: the robot state itself.
+
+    Attributes
+    ----------
+    latencies_s : list of float
+        Per step, the latency of the target in use (sync: this tick's call; async: the newest
+        finished inference); NaN while assistance is off or no target has arrived yet.
+    targets_used : list of bool
+        Per step, whether a target was applied.
+
+    Notes
+    -----
+    ``linear = c_lin * (y, x, twist_z_scale * twist + z)``: only user axes, so zero user input gives
+    zero linear velocity whatever the source proposes. ``angular = law + c_ang * (ry, -rx, -rz)``
+    with the law of :func:`orientation_law` (applied while ``assistance`` is on), then capped again
+    by :meth:`Controller.step`. Asynchronous mode: each tick submits the newest observation to a
+    background thread and applies the newest finished target, so a slow source is held, not waited
+    for. Call :meth:`close` (or :meth:`reset`) to stop the thread.
+    """
+
+    config_class = SharedOrientationConfig
+    mode_names = ("shared",)
+    description = "User translation; orientation from a source (HITL-D law, REFERENCE section 2)"
+    has_assistance = True
+
+    def __init__(
+        self,
+        config: SharedOrientationConfig | None = None,
+        source: OrientationSource | None = None,
+        observation_fn: Callable[[RobotState], Any] | None = None,
+    ) -> None:
+        config = config if config is not None else SharedOrientationConfig()
+        self.source = source if source is not None else resolve_source(
+            config.source, config.target_quaternion)
+        if not isinstance(self.source, OrientationSource):
+            raise TypeError(f"{type(self.source).__name__} is not an OrientationSource")
+        self.observation_fn = observation_fn
+        self._worker: AsyncTargets | None = None
+        super().__init__(config)
+
+    def reset(self) -> None:
+        super().reset()
+        self.close()
+        if hasattr(self.source, "reset"):
+            self.source.reset()
+        self.latencies_s: list[float] = []
+        self.targets_used: list[bool] = []
+
+    def close(self) -> None:
+        if self._worker is not None:
+            self._worker.close()
+            self._worker = None
+
+    def _target(self, state: RobotState) -> tuple[np.ndarray | None, float]:
+        observation = state if self.observation_fn is None else self.observation_fn(state)
+        if not self.config.asynchronous:
+            return timed_target(self.source, observation)
+        if self._worker is None:
+            self._worker = AsyncTargets(self.source)
+        target, latency = self._worker.latest()
+        self._worker.submit(observation)
+        return target, latency
+
+    def command(self, device: DeviceState, state: RobotState) -> TwistCommand:
+        cfg = self.config
+        lin_cap, ang_cap = np.asarray(cfg.linear_cap), np.asarray(cfg.angular_cap)
+        x, y = device.axis(AXIS_X), device.axis(AXIS_Y)
+        z = cfg.twist_z_scale * device.axis(AXIS_TWIST) + device.axis(AXIS_Z)
+        linear = lin_cap * np.array([y, x, z])
+        angular = ang_cap * np.array([device.axis(AXIS_RY), -device.axis(AXIS_RX),
+                                      -device.axis(AXIS_RZ)])
+        target, latency = (None, math.nan)
+        if self.assistance:
+            target, latency = self._target(state)
+        if target is not None:
+            current = Rotation.from_quat(state.ee_quaternion).as_matrix()
+            angular = angular + orientation_law(
+                current, target, cfg.gain, math.radians(cfg.dead_band_deg), ang_cap)
+        self.latencies_s.append(latency)
+        self.targets_used.append(target is not None)
+        return TwistCommand(linear=linear, angular=angular, gripper=gripper_command(device))
+
+    def wait_for_target(self, timeout_s: float = 5.0) -> bool:
+        """Asynchronous mode: block until the worker has finished one inference (warm-up)."""
+        return self._worker is not None and self._worker.wait(1, timeout_s)
+
+    def axes_used(self, mode: int) -> tuple[str, ...]:
+        self._check_mode(mode)
+        return (AXIS_X, AXIS_Y, AXIS_TWIST, AXIS_Z, AXIS_RX, AXIS_RY, AXIS_RZ)
+
+    def dofs(self, mode: int) -> tuple[str, ...]:
+        self._check_mode(mode)
+        return (DOF_POS_X, DOF_POS_Y, DOF_POS_Z, DOF_ROT_X, DOF_ROT_Y, DOF_ROT_Z, DOF_GRIPPER)
