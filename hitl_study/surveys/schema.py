@@ -13,7 +13,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from hitl_study.config import StrictModel, read_yaml, validate_document
 from hitl_study.errors import UserInputError
@@ -55,14 +55,18 @@ class LikertItem(_ItemBase):
     anchors: dict[int, str] = Field(min_length=2)
     reverse: bool = False
 
-    @model_validator(mode="after")
-    def _anchors_in_range(self) -> LikertItem:
-        outside = sorted(k for k in self.anchors if not 1 <= k <= self.points)
+    @field_validator("anchors")
+    @classmethod
+    def _anchors_in_range(cls, anchors: dict[int, str], info: ValidationInfo) -> dict[int, str]:
+        points = info.data.get("points")
+        if points is None:  # points itself was refused; that error is reported
+            return anchors
+        outside = sorted(k for k in anchors if not 1 <= k <= points)
         if outside:
-            raise ValueError(f"anchors {outside} lie outside 1..{self.points}")
-        if 1 not in self.anchors or self.points not in self.anchors:
-            raise ValueError(f"anchors must label both ends, 1 and {self.points}")
-        return self
+            raise ValueError(f"anchors {outside} lie outside 1..{points}")
+        if 1 not in anchors or points not in anchors:
+            raise ValueError(f"anchors must label both ends, 1 and {points}")
+        return anchors
 
 
 class ScaleItem(_ItemBase):
@@ -75,14 +79,24 @@ class ScaleItem(_ItemBase):
     low_label: str = Field(min_length=1)
     high_label: str = Field(min_length=1)
 
-    @model_validator(mode="after")
-    def _steps_fit(self) -> ScaleItem:
-        if self.max <= self.min:
-            raise ValueError(f"max ({self.max}) must be greater than min ({self.min})")
-        span = (Fraction(str(self.max)) - Fraction(str(self.min))) / Fraction(str(self.step))
+    @field_validator("max")
+    @classmethod
+    def _above_min(cls, high: Number, info: ValidationInfo) -> Number:
+        low = info.data.get("min")
+        if low is not None and high <= low:
+            raise ValueError(f"max ({high}) must be greater than min ({low})")
+        return high
+
+    @field_validator("step")
+    @classmethod
+    def _steps_fit(cls, step: Number, info: ValidationInfo) -> Number:
+        low, high = info.data.get("min"), info.data.get("max")
+        if low is None or high is None:
+            return step
+        span = (Fraction(str(high)) - Fraction(str(low))) / Fraction(str(step))
         if span.denominator != 1:
-            raise ValueError(f"step {self.step} does not divide {self.min}..{self.max}")
-        return self
+            raise ValueError(f"step {step} does not divide {low}..{high}")
+        return step
 
     @property
     def marks(self) -> int:
@@ -189,6 +203,16 @@ def _line(document: Any, loc: tuple) -> int | None:
     return line
 
 
+def _value(document: Any, loc: tuple) -> Any:
+    node = document
+    for part in loc:
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return node
+
+
 def _parse_key(key: str | None) -> tuple:
     """Dotted key -> loc, with pydantic's union tags (``items.0.likert.points``) removed."""
     if not key:
@@ -272,9 +296,15 @@ def load_form_file(path: str | Path) -> Form:
     try:
         form = validate_document(document, Form, path)
     except UserInputError as exc:
-        loc = _parse_key(exc.key)
+        loc, message = _parse_key(exc.key), exc.message.removeprefix("Value error, ")
+        if message.startswith(("Input tag", "Unable to extract tag")):
+            # say which type was wrong, at the line of the ``type`` key, without the whole item
+            loc = loc + ("type",)
+            given = _value(document, loc)
+            message = (f"unknown item type {given!r}" if given is not None else "missing item type")
+            message += f" (expected one of: {', '.join(ITEM_TYPES)})"
         raise UserInputError(
-            exc.message, path=path, line=_line(document, loc) or exc.line,
+            message, path=path, line=_line(document, loc) or exc.line,
             key=".".join(str(p) for p in loc) or None,
         ) from None
     _check_references(form, document, path)
