@@ -29,6 +29,8 @@ class RobotState:
         0 = closed, 1 = fully open.
     time_s : float
         Simulated time since the trial started, seconds.
+    grasped_object : str or None
+        Name of the task object held by the gripper (None when empty or unknown).
     """
 
     ee_position: np.ndarray
@@ -37,6 +39,7 @@ class RobotState:
     joint_velocities: np.ndarray
     gripper_opening: float
     time_s: float = 0.0
+    grasped_object: str | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,378 @@
+"""The simulated Kinova Gen3 with a parallel gripper, driven by Kortex-style capped twists.
+
+Each control tick turns the (capped) twist into joint velocities with damped-least-squares
+differential IK on PyBullet's Jacobian of the tool centre point. The commanded twist is integrated
+into a target pose and a small proportional term pulls the tool back onto it, so a zero command holds
+the pose (no drift from gravity sag or damping) and a constant command moves at the commanded speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+from scipy.spatial.transform import Rotation
+
+from hitl_study.sim import assets
+from hitl_study.sim.state import RobotState, TwistCommand
+
+HOME_DEG = (0.1, 65.0, -179.9, -120.0, 0.0, 100.0, 90.0)
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """Caps of the original study code (REFERENCE section 2).
+
+    Attributes
+    ----------
+    linear : tuple of float
+        m/s along base x, y, z.
+    angular : tuple of float
+        rad/s about the tool x, y, z axes (our reading of the study's 0.5 / 0.3 / 0.5).
+    gripper : float
+        Opening fraction per second at a full gripper command.
+    joint : float
+        rad/s per arm joint (Gen3 URDF limit).
+    """
+
+    linear: tuple[float, float, float] = (0.05, 0.05, 0.08)
+    angular: tuple[float, float, float] = (0.5, 0.3, 0.5)
+    gripper: float = 0.3
+    joint: float = 0.8727
+
+
+@dataclass(frozen=True)
+class IKGains:
+    """Differential IK settings.
+
+    Attributes
+    ----------
+    damping : float
+        Damping lambda of the DLS pseudo-inverse.
+    position_gain, orientation_gain : float
+        1/s, pull of the tool towards the integrated target pose.
+    max_position_error_m, max_orientation_error_rad : float
+        Target pose is dragged along when the tool lags further (blocked by contact), so releasing
+        a block never makes the arm jump.
+    limit_margin_rad : float
+        Joints slow down within this distance of a limit and stop ``limit_stop_rad`` before it.
+    limit_stop_rad : float
+        Closest approach to a joint limit.
+    nullspace_gain : float
+        Null-space push away from limits (1/s), active inside the margin only.
+    """
+
+    damping: float = 0.02
+    position_gain: float = 4.0
+    orientation_gain: float = 4.0
+    max_position_error_m: float = 0.01
+    max_orientation_error_rad: float = 0.05
+    limit_margin_rad: float = 0.25
+    limit_stop_rad: float = 0.02
+    nullspace_gain: float = 1.0
+
+
+@dataclass
+class _GripState:
+    target: float = 1.0  # commanded opening fraction
+    constraint: int = -1
+    body: int = -1
+    extra: dict = field(default_factory=dict)
+
+
+class Gen3:
+    """Kinova Gen3 7-DoF + two-finger gripper in one PyBullet client.
+
+    Parameters
+    ----------
+    client : int
+        PyBullet physics client id.
+    control_hz : float
+        Rate of :meth:`control_tick` (the twist is held between ticks).
+    limits : SpeedLimits, optional
+    gains : IKGains, optional
+    grasp_constraint : bool
+        Attach an object with a fixed constraint when both fingers touch it while closing (see
+        docs/simulation.md); False relies on friction alone.
+
+    Notes
+    -----
+    Arm joints are velocity-controlled (``p.VELOCITY_CONTROL``) with torque limits three times the
+    URDF efforts; fingers are position-controlled at a limited force (the 2F-85 grips up to ~235 N).
+    """
+
+    def __init__(
+        self,
+        client: int,
+        control_hz: float = 30.0,
+        limits: SpeedLimits | None = None,
+        gains: IKGains | None = None,
+        grasp_constraint: bool = True,
+    ) -> None:
+        self.client = client
+        self.dt = 1.0 / control_hz
+        self.limits = limits or SpeedLimits()
+        self.gains = gains or IKGains()
+        self.grasp_constraint = grasp_constraint
+        flags = p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES
+        self.body = p.loadURDF(
+            str(assets.robot_urdf_path()), useFixedBase=True, flags=flags, physicsClientId=client
+        )
+        self._links: dict[str, int] = {}
+        self.arm_joints: list[int] = []
+        self.finger_joints: list[int] = []
+        lower, upper, effort = [], [], []
+        for j in range(p.getNumJoints(self.body, physicsClientId=client)):
+            info = p.getJointInfo(self.body, j, physicsClientId=client)
+            name, jtype, link = info[1].decode(), info[2], info[12].decode()
+            self._links[link] = j
+            if jtype == p.JOINT_REVOLUTE:
+                self.arm_joints.append(j)
+                lo, hi = info[8], info[9]
+                # continuous joints come back as lower > upper
+                lower.append(lo if lo < hi else -np.inf)
+                upper.append(hi if lo < hi else np.inf)
+                effort.append(info[10])
+            elif name in assets.FINGER_JOINTS:
+                self.finger_joints.append(j)
+        self.joint_lower = np.array(lower)
+        self.joint_upper = np.array(upper)
+        self._effort = 3.0 * np.array(effort)
+        self.tcp_link = self._links[assets.TCP_LINK]
+        self.marker_link = self._links[assets.MARKER_LINK]
+        self.gripper_links = [self._links[n] for n in assets.GRIPPER_LINKS]
+        self.finger_links = [self._links[n] for n in ("left_finger", "right_finger")]
+        self._movable = self.arm_joints + self.finger_joints
+        for link in [-1, *self._links.values()]:
+            p.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0,
+                             physicsClientId=client)
+        for link in self.finger_links:
+            p.changeDynamics(self.body, link, lateralFriction=1.5, spinningFriction=0.01,
+                             physicsClientId=client)
+        self._cmd = TwistCommand.zero()
+        self._grip = _GripState()
+        self.reset_home()
+
+    # ------------------------------------------------------------------ queries
+    def link_index(self, name: str) -> int:
+        """PyBullet link index of a URDF link name (``"tool_center_point"``, ``"forearm_marker"``)."""
+        return self._links[name]
+
+    def joint_positions(self) -> np.ndarray:
+        """Arm joint angles, rad, shape (7,)."""
+        states = p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def joint_velocities(self) -> np.ndarray:
+        """Arm joint velocities, rad/s, shape (7,)."""
+        states = p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)
+        return np.array([s[1] for s in states])
+
+    def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tool centre point pose in the base frame.
+
+        Returns
+        -------
+        position : ndarray, shape (3,)
+        quaternion : ndarray, shape (4,), xyzw
+        """
+        ls = p.getLinkState(self.body, self.tcp_link, computeForwardKinematics=True,
+                            physicsClientId=self.client)
+        return np.array(ls[4]), np.array(ls[5])
+
+    def link_position(self, link: int) -> np.ndarray:
+        """World position of a link frame, shape (3,)."""
+        ls = p.getLinkState(self.body, link, computeForwardKinematics=True,
+                            physicsClientId=self.client)
+        return np.array(ls[4])
+
+    def gripper_opening(self) -> float:
+        """Measured opening: 0 closed, 1 fully open (85 mm)."""
+        states = p.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)
+        return float(np.clip(np.mean([s[0] for s in states]) / assets.FINGER_TRAVEL, 0.0, 1.0))
+
+    @property
+    def grasped_body(self) -> int:
+        """Body id held by the grasp constraint, -1 when none."""
+        return self._grip.body
+
+    def state(self, time_s: float = 0.0) -> RobotState:
+        """Current :class:`RobotState` (tool centre point pose, joints, gripper)."""
+        pos, quat = self.ee_pose()
+        states = p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)
+        return RobotState(
+            ee_position=pos,
+            ee_quaternion=quat,
+            joint_positions=np.array([s[0] for s in states]),
+            joint_velocities=np.array([s[1] for s in states]),
+            gripper_opening=self.gripper_opening(),
+            time_s=time_s,
+        )
+
+    # ------------------------------------------------------------------ commands
+    def reset_home(self, joints_deg: tuple[float, ...] = HOME_DEG, opening: float = 1.0) -> None:
+        """Teleport to a joint configuration (the study's home pose by default), gripper open."""
+        self.release()
+        q = np.deg2rad(np.asarray(joints_deg, dtype=float))
+        for j, qi in zip(self.arm_joints, q):
+            p.resetJointState(self.body, j, qi, 0.0, physicsClientId=self.client)
+        for j in self.finger_joints:
+            p.resetJointState(self.body, j, opening * assets.FINGER_TRAVEL, 0.0,
+                              physicsClientId=self.client)
+        self._grip.target = opening
+        self._cmd = TwistCommand.zero()
+        self._target_pos, quat = self.ee_pose()
+        self._target_rot = Rotation.from_quat(quat)
+        p.setJointMotorControlArray(
+            self.body, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 7,
+            forces=self._effort.tolist(), physicsClientId=self.client,
+        )
+        self._drive_fingers()
+
+    def cap(self, cmd: TwistCommand) -> TwistCommand:
+        """Clip a twist to the speed limits (per axis) and the gripper command to [-1, 1]."""
+        lin = np.clip(np.asarray(cmd.linear, float), -np.array(self.limits.linear),
+                      np.array(self.limits.linear))
+        ang = np.clip(np.asarray(cmd.angular, float), -np.array(self.limits.angular),
+                      np.array(self.limits.angular))
+        return TwistCommand(linear=lin, angular=ang, gripper=float(np.clip(cmd.gripper, -1, 1)))
+
+    def apply(self, cmd: TwistCommand) -> None:
+        """Set the (capped) command used from the next control tick on."""
+        self._cmd = self.cap(cmd)
+
+    @property
+    def command(self) -> TwistCommand:
+        """The capped command in force."""
+        return self._cmd
+
+    def control_tick(self) -> None:
+        """Advance the target pose by one tick of the command and set joint velocities.
+
+        Notes
+        -----
+        qdot = J^T (J J^T + lambda^2 I)^-1 v + (I - J^+ J) qdot_0, with v the commanded twist (angular
+        part rotated from the tool to the base frame) plus a proportional pull towards the target
+        pose, and qdot_0 a push away from nearby joint limits. Joints are then slowed linearly inside
+        the limit margin (no velocity towards a limit closer than ``limit_stop_rad``) and the whole
+        vector is scaled to the joint speed limit, which keeps its direction.
+        """
+        g = self.gains
+        cmd = self._cmd
+        pos, quat = self.ee_pose()
+        rot = Rotation.from_quat(quat)
+        # integrate the target with the command, then drag it along if the tool lags behind
+        self._target_pos = self._target_pos + cmd.linear * self.dt
+        self._target_rot = self._target_rot * Rotation.from_rotvec(cmd.angular * self.dt)
+        err_p = self._target_pos - pos
+        n = np.linalg.norm(err_p)
+        if n > g.max_position_error_m:
+            err_p *= g.max_position_error_m / n
+            self._target_pos = pos + err_p
+        err_r = (self._target_rot * rot.inv()).as_rotvec()
+        n = np.linalg.norm(err_r)
+        if n > g.max_orientation_error_rad:
+            err_r *= g.max_orientation_error_rad / n
+            self._target_rot = Rotation.from_rotvec(err_r) * rot
+        v = np.concatenate([
+            cmd.linear + g.position_gain * err_p,
+            rot.apply(cmd.angular) + g.orientation_gain * err_r,
+        ])
+        q = self.joint_positions()
+        jac = self._jacobian(q)
+        jjt = jac @ jac.T + g.damping**2 * np.eye(6)
+        jpinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
+        qdot = jpinv @ v
+        qdot += (np.eye(7) - jpinv @ jac) @ self._limit_push(q)
+        qdot = self._limit_clamp(q, qdot)
+        peak = np.max(np.abs(qdot))
+        if peak > self.limits.joint:
+            qdot *= self.limits.joint / peak
+        p.setJointMotorControlArray(
+            self.body, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=qdot.tolist(),
+            forces=self._effort.tolist(), physicsClientId=self.client,
+        )
+        self._update_gripper(cmd.gripper)
+
+    # ------------------------------------------------------------------ internals
+    def _jacobian(self, q: np.ndarray) -> np.ndarray:
+        fingers = p.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)
+        qa = list(q) + [s[0] for s in fingers]
+        zeros = [0.0] * len(qa)
+        lin, ang = p.calculateJacobian(self.body, self.tcp_link, [0.0, 0.0, 0.0], qa, zeros, zeros,
+                                       physicsClientId=self.client)
+        return np.vstack([np.asarray(lin)[:, :7], np.asarray(ang)[:, :7]])
+
+    def _limit_push(self, q: np.ndarray) -> np.ndarray:
+        g = self.gains
+        push = np.zeros(7)
+        lo_gap = q - self.joint_lower
+        hi_gap = self.joint_upper - q
+        near_lo = lo_gap < g.limit_margin_rad
+        near_hi = hi_gap < g.limit_margin_rad
+        push[near_lo] = g.nullspace_gain * (g.limit_margin_rad - lo_gap[near_lo])
+        push[near_hi] = -g.nullspace_gain * (g.limit_margin_rad - hi_gap[near_hi])
+        return push
+
+    def _limit_clamp(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        g = self.gains
+        # the allowed speed towards a limit shrinks linearly to zero at limit_stop_rad
+        rate = self.limits.joint / (g.limit_margin_rad - g.limit_stop_rad)
+        max_down = np.clip((q - self.joint_lower - g.limit_stop_rad) * rate, 0, np.inf)
+        max_up = np.clip((self.joint_upper - q - g.limit_stop_rad) * rate, 0, np.inf)
+        return np.clip(qdot, -max_down, max_up)
+
+    def _update_gripper(self, gripper_cmd: float) -> None:
+        grip = self._grip
+        actual = self.gripper_opening()
+        grip.target = float(np.clip(grip.target + gripper_cmd * self.limits.gripper * self.dt, 0, 1))
+        if gripper_cmd < 0:
+            # blocked by an object: squeeze a little past the contact, no further, so that
+            # opening again starts at once
+            grip.target = max(grip.target, actual - 0.15)
+        if gripper_cmd > 0 and grip.constraint >= 0:
+            self.release()
+        self._drive_fingers()
+        if self.grasp_constraint and gripper_cmd < 0 and grip.constraint < 0:
+            self._try_grasp()
+
+    def _drive_fingers(self) -> None:
+        target = self._grip.target * assets.FINGER_TRAVEL
+        p.setJointMotorControlArray(
+            self.body, self.finger_joints, p.POSITION_CONTROL, targetPositions=[target, target],
+            forces=[60.0, 60.0], positionGains=[0.3, 0.3], physicsClientId=self.client,
+        )
+
+    def _try_grasp(self) -> None:
+        touching = []
+        for link in self.finger_links:
+            bodies = {
+                c[2] for c in p.getContactPoints(bodyA=self.body, linkIndexA=link,
+                                                 physicsClientId=self.client)
+                if c[2] != self.body
+            }
+            touching.append({b for b in bodies if p.getDynamicsInfo(
+                b, -1, physicsClientId=self.client)[0] > 0})
+        common = touching[0] & touching[1]
+        if not common:
+            return
+        body = min(common)
+        tcp_pos, tcp_quat = self.ee_pose()
+        obj_pos, obj_quat = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        inv_pos, inv_quat = p.invertTransform(tcp_pos, tcp_quat)
+        rel_pos, rel_quat = p.multiplyTransforms(inv_pos, inv_quat, obj_pos, obj_quat)
+        cid = p.createConstraint(
+            self.body, self.tcp_link, body, -1, p.JOINT_FIXED, [0, 0, 0],
+            parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
+            parentFrameOrientation=rel_quat, childFrameOrientation=[0, 0, 0, 1],
+            physicsClientId=self.client,
+        )
+        p.changeConstraint(cid, maxForce=200.0, physicsClientId=self.client)
+        self._grip.constraint, self._grip.body = cid, body
+
+    def release(self) -> None:
+        """Remove the grasp constraint, if any."""
+        if self._grip.constraint >= 0:
+            p.removeConstraint(self._grip.constraint, physicsClientId=self.client)
+        self._grip.constraint, self._grip.body = -1, -1

@@ -1,0 +1,208 @@
+"""A task scene: world + robot + task + camera, stepped one control tick at a time."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hitl_study.errors import UserInputError
+from hitl_study.registry import TASKS
+from hitl_study.sim.camera import Camera, CameraConfig, Frame, PointCloud
+from hitl_study.sim.state import RobotState, TwistCommand
+from hitl_study.sim.tasks.base import REGIONS, Phase, Task, TaskStatus
+from hitl_study.sim.world import World
+
+ROBOT_COLUMNS = (
+    ["ee_x", "ee_y", "ee_z", "ee_qx", "ee_qy", "ee_qz", "ee_qw"]
+    + [f"q{i}" for i in range(1, 8)]
+    + [f"dq{i}" for i in range(1, 8)]
+    + ["gripper_opening"]
+)
+POSE_SUFFIXES = ("x", "y", "z", "qx", "qy", "qz", "qw")
+
+
+class TaskScene:
+    """One task in its own physics client, ready for a trial.
+
+    Parameters
+    ----------
+    task : str
+        Registered task name (``hitl-study tasks`` lists them).
+    seed : int
+        Layout seed of the first :meth:`reset`.
+    region : {"id", "ood"}
+        In-distribution region or the out-of-distribution border around it.
+    gui : bool
+        Open the PyBullet viewer (docs/simulation.md lists its keys).
+    control_hz, physics_hz : float
+        Control tick rate; physics steps per tick = physics_hz / control_hz.
+    task_params : dict, optional
+        Keyword arguments of the task class (``reset_on_drop``, ``orientation_tolerance_deg`` ...).
+    camera : CameraConfig, optional
+        The fixed RGB-D camera.
+
+    Examples
+    --------
+    >>> with TaskScene("unstack", seed=3) as scene:      # doctest: +SKIP
+    ...     state = scene.step(TwistCommand(linear=np.array([0.0, 0.0, 0.05])))
+    """
+
+    def __init__(
+        self,
+        task: str,
+        seed: int = 0,
+        region: str = "id",
+        gui: bool = False,
+        control_hz: float = 30.0,
+        physics_hz: float = 240.0,
+        task_params: dict | None = None,
+        camera: CameraConfig | None = None,
+    ) -> None:
+        if task not in TASKS:
+            raise UserInputError(f"unknown task {task!r}; expected one of {', '.join(TASKS.names())}")
+        if region not in REGIONS:
+            raise UserInputError(f"unknown region {region!r}; expected one of {', '.join(REGIONS)}")
+        try:
+            self.task: Task = TASKS.get(task)(**(task_params or {}))
+            self.world = World(gui=gui, control_hz=control_hz, physics_hz=physics_hz)
+        except (TypeError, ValueError) as exc:
+            raise UserInputError(f"task {task!r}: {exc}") from None
+        self.task_name = task
+        self.region = region
+        self.seed = seed
+        self.camera = Camera(self.world.client, camera)
+        self._frame: Frame | None = None
+        self._frame_tick = -1
+        self.reset(seed)
+
+    # ----------------------------------------------------------------- lifecycle
+    def reset(self, seed: int | None = None) -> RobotState:
+        """Home pose, gripper open, a fresh layout from ``seed`` (default: the current seed), clock 0."""
+        if seed is not None:
+            self.seed = seed
+        self.world.robot.reset_home()
+        self.task.build(self.world, self.seed, self.region)
+        self.world.settle(0.5)
+        self.world.robot.reset_home()
+        self.world.reset_clock()
+        self._frame = None
+        return self.robot_state()
+
+    def close(self) -> None:
+        """Release the physics client."""
+        self.world.close()
+
+    def __enter__(self) -> "TaskScene":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------- stepping
+    @property
+    def time_s(self) -> float:
+        """Simulated trial time, s."""
+        return self.world.time_s
+
+    def step(self, cmd: TwistCommand) -> RobotState:
+        """Apply ``cmd`` for one control tick (physics_hz / control_hz physics steps)."""
+        self.world.robot.apply(cmd)
+        self.world.tick()
+        self.task.observe(self.world.time_s)
+        return self.robot_state()
+
+    def robot_state(self) -> RobotState:
+        """The robot's state now, stamped with trial time and the held object's name."""
+        state = self.world.robot.state(self.world.time_s)
+        return dataclasses.replace(state, grasped_object=self.world.grasped_object())
+
+    def status(self) -> TaskStatus:
+        """Success / required-reset checks now."""
+        return self.task.status()
+
+    def plan(self) -> list[Phase]:
+        """The task's phases from the current object poses."""
+        return self.task.plan()
+
+    def layout(self) -> dict[str, dict]:
+        """Object poses as placed by the last reset (before settling)."""
+        return self.task.layout
+
+    # ----------------------------------------------------------------- logging
+    def state_columns(self) -> list[str]:
+        """Names of :meth:`state_vector`'s entries."""
+        cols = list(ROBOT_COLUMNS)
+        for obj in self.task.object_names():
+            key = obj.replace(" ", "_")
+            cols += [f"{key}_{s}" for s in POSE_SUFFIXES]
+        return cols
+
+    def state_vector(self) -> np.ndarray:
+        """Robot (TCP pose, joints, joint velocities, gripper) and object poses as one flat row."""
+        s = self.world.robot.state()
+        parts = [s.ee_position, s.ee_quaternion, s.joint_positions, s.joint_velocities,
+                 [s.gripper_opening]]
+        for obj in self.task.object_names():
+            pos, quat = self.world.object_pose(obj)
+            parts += [pos, quat]
+        return np.concatenate([np.ravel(x) for x in parts]).astype(float)
+
+    # ----------------------------------------------------------------- perception
+    def frame(self) -> Frame:
+        """The camera frame of the current tick (rendered once per tick, on first request)."""
+        if self._frame is None or self._frame_tick != self.world.ticks:
+            self._frame = self.camera.render()
+            self._frame_tick = self.world.ticks
+        return self._frame
+
+    def point_cloud(self, in_base: bool = True, crop: tuple | None = None) -> PointCloud:
+        """The camera's point cloud now.
+
+        Parameters
+        ----------
+        in_base : bool
+            Base frame (True) or camera frame.
+        crop : (lo, hi), optional
+            Axis-aligned box in the cloud's frame.
+
+        Returns
+        -------
+        PointCloud
+        """
+        cloud = self.camera.point_cloud(self.frame(), in_base=in_base)
+        if crop is not None:
+            lo, hi = np.asarray(crop[0]), np.asarray(crop[1])
+            cloud = cloud.select(np.all((cloud.xyz >= lo) & (cloud.xyz <= hi), axis=1))
+        return cloud
+
+    def prompts(self) -> list[str]:
+        """Segmentation prompts this scene answers."""
+        return list(self.world.prompts)
+
+    def segment_cloud(self, prompt: str, in_base: bool = True) -> PointCloud:
+        """Points of the bodies / links a prompt names (ground-truth segmentation)."""
+        if prompt not in self.world.prompts:
+            raise UserInputError(
+                f"unknown segmentation prompt {prompt!r}; expected one of {', '.join(self.prompts())}"
+            )
+        cloud = self.point_cloud(in_base=in_base)
+        mask = np.zeros(len(cloud), dtype=bool)
+        for target in self.world.prompts[prompt]:
+            hit = cloud.body == target.body
+            if target.links is not None:
+                hit &= np.isin(cloud.link, target.links)
+            mask |= hit
+        return cloud.select(mask)
+
+    def segment(self, prompt: str) -> np.ndarray:
+        """Base-frame xyz (N, 3) of a prompt's points."""
+        return self.segment_cloud(prompt).xyz
+
+    def centroids(self, prompts) -> dict[str, np.ndarray]:
+        """Prompt -> mean xyz (3,) of its visible points (NaNs when none is visible)."""
+        out = {}
+        for prompt in prompts:
+            pts = self.segment(prompt)
+            out[prompt] = pts.mean(axis=0) if len(pts) else np.full(3, np.nan)
+        return out

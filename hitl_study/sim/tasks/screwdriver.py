@@ -1,0 +1,125 @@
+"""Screwdriver: pick a screwdriver off the table and put it, handle up, into a hollow cylinder."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.registry import TASKS
+from hitl_study.sim import shapes
+from hitl_study.sim.tasks.base import (
+    Phase, Region, Task, down_quaternion, nearest_symmetric_yaw,
+    sample_separated, tilt_deg,
+)
+
+HANDLE_RADIUS, HANDLE_LENGTH = 0.015, 0.10
+SHAFT_RADIUS, SHAFT_LENGTH = 0.0035, 0.10
+SCREWDRIVER_MASS = 0.12
+TUBE_OUTER, TUBE_INNER, TUBE_HEIGHT = 0.045, 0.033, 0.12
+TUBE_MASS = 0.35
+HANDLE_UP_DEG = 35.0  # largest lean of the screwdriver still counted as "handle up"
+HOVER = 0.08
+
+
+def _tool_for_object(obj_rot: Rotation, rel: Rotation) -> Rotation:
+    # object = tool * rel  =>  tool = object * rel^-1
+    return obj_rot * rel.inv()
+
+
+@TASKS.register("screwdriver")
+class Screwdriver(Task):
+    """A 20 cm screwdriver lying on the table and a 12 cm open tube (6.6 cm bore).
+
+    Success: the shaft tip is inside the tube's bore, the screwdriver leans at most 35 deg from
+    vertical with the handle up, the tube stands, and the gripper has let go.
+    """
+
+    name = "screwdriver"
+    movable = ("screwdriver",)
+    upright = ("cylinder",)
+    prompts = {"screwdriver": "screwdriver with a yellow handle", "cylinder": "grey hollow cylinder"}
+
+    def _create(self, client: int) -> dict[str, int]:
+        return {
+            "screwdriver": shapes.screwdriver(client, HANDLE_RADIUS, HANDLE_LENGTH, SHAFT_RADIUS,
+                                              SHAFT_LENGTH, SCREWDRIVER_MASS, (0.95, 0.8, 0.1, 1)),
+            "cylinder": shapes.hollow_cylinder(client, TUBE_OUTER, TUBE_INNER, TUBE_HEIGHT,
+                                               TUBE_MASS, (0.55, 0.57, 0.6, 1)),
+        }
+
+    def _layout(self, rng: np.random.Generator, region: Region) -> dict[str, tuple]:
+        driver_xy, tube_xy = sample_separated(rng, region, [0.11, TUBE_OUTER + 0.03],
+                                              tall=[False, True])
+        yaw = rng.uniform(-np.pi, np.pi)
+        # lying down: local z (tip -> handle) horizontal at heading ``yaw``
+        quat = (Rotation.from_euler("z", yaw) * Rotation.from_euler("y", np.pi / 2)).as_quat()
+        return {
+            "screwdriver": ((*driver_xy, HANDLE_RADIUS + 0.001), tuple(quat)),
+            "cylinder": ((*tube_xy, 0.0), (0, 0, 0, 1)),
+        }
+
+    def axis(self) -> np.ndarray:
+        """Unit vector from tip to handle in the base frame."""
+        return Rotation.from_quat(self.pose("screwdriver")[1]).apply([0.0, 0.0, 1.0])
+
+    def tip(self) -> np.ndarray:
+        """Shaft tip position in the base frame."""
+        pos, quat = self.pose("screwdriver")
+        return pos + Rotation.from_quat(quat).apply([0.0, 0.0, -SHAFT_LENGTH])
+
+    def in_target(self, obj: str) -> bool:
+        tube_pos, tube_quat = self.pose("cylinder")
+        tip = Rotation.from_quat(tube_quat).inv().apply(self.tip() - tube_pos)
+        inside = np.hypot(tip[0], tip[1]) < TUBE_INNER and -0.005 < tip[2] < TUBE_HEIGHT
+        return bool(inside and tilt_deg(self.pose("screwdriver")[1]) < HANDLE_UP_DEG)
+
+    def status_success(self) -> bool:
+        return (self.world.grasped_object() is None and self.in_target("screwdriver")
+                and tilt_deg(self.pose("cylinder")[1]) < 20.0)
+
+    def plan(self) -> list[Phase]:
+        if self.status_success():
+            return []
+        robot = self.world.robot
+        pos, quat = self.pose("screwdriver")
+        obj_rot = Rotation.from_quat(quat)
+        phases: list[Phase] = []
+        if self.world.grasped_object() == "screwdriver":
+            tcp, tcp_quat = robot.ee_pose()
+            tool_rot = Rotation.from_quat(tcp_quat)
+            lift_pos = np.array([tcp[0], tcp[1], max(tcp[2], 0.25)])
+        else:
+            axis = obj_rot.apply([0.0, 0.0, 1.0])
+            handle = pos + axis * HANDLE_LENGTH / 2
+            yaw = nearest_symmetric_yaw(np.arctan2(axis[1], axis[0]), np.pi)
+            tool_rot = Rotation.from_quat(down_quaternion(yaw))
+            tcp = handle
+            lift_pos = handle + [0.0, 0.0, 0.25]
+            phases += [
+                Phase("approach", "screwdriver", handle + [0.0, 0.0, HOVER], tool_rot.as_quat(),
+                      "open", 0.01, 10.0),
+                Phase("grasp", "screwdriver", handle.copy(), tool_rot.as_quat(), "close", 0.006, 10.0),
+            ]
+        # object pose relative to the tool, fixed while held
+        rel_rot = tool_rot.inv() * obj_rot
+        rel_pos = tool_rot.inv().apply(pos - tcp)
+        z_obj = obj_rot.apply([0.0, 0.0, 1.0])
+        upright = Rotation.align_vectors([[0.0, 0.0, 1.0]], [z_obj])[0] * obj_rot
+        tool_up = _tool_for_object(upright, rel_rot)
+        tube, _ = self.pose("cylinder")
+
+        def tcp_for_tip(tip_z: float) -> np.ndarray:
+            obj_pos = np.array([tube[0], tube[1], tip_z + SHAFT_LENGTH])
+            return obj_pos - tool_up.apply(rel_pos)
+
+        above = tcp_for_tip(tube[2] + TUBE_HEIGHT + 0.04)
+        inserted = tcp_for_tip(tube[2] + 0.03)
+        q_up = tool_up.as_quat()
+        phases += [
+            Phase("lift", "screwdriver", lift_pos, tool_rot.as_quat(), None, 0.02, 15.0),
+            Phase("orient", "screwdriver", lift_pos, q_up, None, 0.03, 8.0),
+            Phase("transport", "screwdriver", above, q_up, None, 0.01, 8.0),
+            Phase("insert", "screwdriver", inserted, q_up, None, 0.01, 10.0),
+            Phase("release", "screwdriver", inserted, q_up, "open", 0.02, 15.0),
+        ]
+        return phases

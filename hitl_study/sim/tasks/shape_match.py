@@ -1,0 +1,143 @@
+"""Shape Match: insert a cross, precisely aligned, through the cross-shaped hole of a sorter box."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.registry import TASKS
+from hitl_study.sim import shapes
+from hitl_study.sim.tasks.base import (
+    Phase, Region, Task, down_quaternion, nearest_symmetric_yaw, sample_separated, tilt_deg,
+    yaw_of,
+)
+
+ARM_LENGTH, ARM_WIDTH, THICKNESS = 0.09, 0.03, 0.03
+CROSS_MASS = 0.06
+BOX_SIZE, BOX_HEIGHT, WALL = 0.18, 0.08, 0.01
+CLEARANCE = 0.003  # per side between cross and hole
+HOLE_LENGTH, HOLE_WIDTH = ARM_LENGTH + 2 * CLEARANCE, ARM_WIDTH + 2 * CLEARANCE
+BOX_MASS = 1.2
+GRASP_OFFSET = 0.03  # along the cross's local x arm, clear of the crossing arm
+HOVER = 0.08
+
+
+def yaw_error_deg(yaw_a: float, yaw_b: float, period: float = np.pi / 2) -> float:
+    """Smallest angle between two headings of a ``period``-symmetric shape, degrees."""
+    d = (yaw_a - yaw_b + period / 2) % period - period / 2
+    return float(abs(np.degrees(d)))
+
+
+@TASKS.register("shape_match")
+class ShapeMatch(Task):
+    """A 9 cm plus-shaped block and an 18 x 18 x 8 cm sorter box with a matching hole (3 mm clearance).
+
+    Parameters
+    ----------
+    orientation_tolerance_deg : float
+        Largest yaw / tilt error of a cross lodged in the hole still counted as inserted.
+
+    Notes
+    -----
+    Success: the cross is inside the box below its lid, or sits in the hole centred within 6 mm and
+    aligned within the tolerance; the gripper has let go and the box stands.
+    """
+
+    name = "shape_match"
+    movable = ("cross",)
+    upright = ("shape box",)
+    prompts = {"cross": "red cross-shaped block", "shape box": "blue shape-sorter box"}
+
+    def __init__(self, orientation_tolerance_deg: float = 4.0, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.orientation_tolerance_deg = orientation_tolerance_deg
+
+    def _create(self, client: int) -> dict[str, int]:
+        return {
+            "cross": shapes.compound(client, shapes.cross_parts(ARM_LENGTH, ARM_WIDTH, THICKNESS),
+                                     CROSS_MASS, (0.85, 0.2, 0.2, 1)),
+            "shape box": shapes.sorter_box(client, BOX_SIZE, BOX_HEIGHT, WALL, HOLE_LENGTH,
+                                           HOLE_WIDTH, BOX_MASS, (0.2, 0.35, 0.8, 1)),
+        }
+
+    def _layout(self, rng: np.random.Generator, region: Region) -> dict[str, tuple]:
+        cross_xy, box_xy = sample_separated(rng, region, [0.07, BOX_SIZE * 0.72])
+        cross_yaw, box_yaw = rng.uniform(-np.pi / 4, np.pi / 4, 2)
+        return {
+            "cross": ((*cross_xy, THICKNESS / 2 + 0.001),
+                      tuple(Rotation.from_euler("z", cross_yaw).as_quat())),
+            "shape box": ((*box_xy, 0.0), tuple(Rotation.from_euler("z", box_yaw).as_quat())),
+        }
+
+    def _cross_in_box(self) -> tuple[np.ndarray, float, float]:
+        box_pos, box_quat = self.pose("shape box")
+        pos, quat = self.pose("cross")
+        local = Rotation.from_quat(box_quat).inv().apply(pos - box_pos)
+        return local, yaw_error_deg(yaw_of(quat), yaw_of(box_quat)), tilt_deg(quat)
+
+    def in_target(self, obj: str) -> bool:
+        local, yaw_err, tilt = self._cross_in_box()
+        inner = BOX_SIZE / 2 - WALL - 0.005
+        inside = max(abs(local[0]), abs(local[1])) < inner and local[2] < BOX_HEIGHT - WALL
+        lodged = (np.hypot(local[0], local[1]) < 0.006
+                  and BOX_HEIGHT - WALL - THICKNESS < local[2] < BOX_HEIGHT + 0.005
+                  and yaw_err <= self.orientation_tolerance_deg
+                  and tilt <= self.orientation_tolerance_deg)
+        return bool(inside or lodged)
+
+    def status_success(self) -> bool:
+        return (self.world.grasped_object() is None and self.in_target("cross")
+                and tilt_deg(self.pose("shape box")[1]) < 20.0)
+
+    def _jams(self) -> dict[str, bool]:
+        local, _, tilt = self._cross_in_box()
+        near_hole = (np.hypot(local[0], local[1]) < 0.06
+                     and BOX_HEIGHT - THICKNESS < local[2] < BOX_HEIGHT + 0.05)
+        free = self.world.grasped_object() is None and self._at_rest("cross")
+        return {"cross": bool(free and near_hole and tilt > 15.0)}
+
+    def plan(self) -> list[Phase]:
+        if self.status_success():
+            return []
+        robot = self.world.robot
+        pos, quat = self.pose("cross")
+        obj_rot = Rotation.from_quat(quat)
+        phases: list[Phase] = []
+        if self.world.grasped_object() == "cross":
+            tcp, tcp_quat = robot.ee_pose()
+            tool_rot = Rotation.from_quat(tcp_quat)
+            lift_pos = np.array([tcp[0], tcp[1], max(tcp[2], 0.2)])
+        else:
+            yaw = nearest_symmetric_yaw(yaw_of(quat), np.pi)
+            tool_rot = Rotation.from_quat(down_quaternion(yaw))
+            tcp = pos + obj_rot.apply([GRASP_OFFSET, 0.0, 0.0])
+            lift_pos = tcp + [0.0, 0.0, 0.15]
+            phases += [
+                Phase("approach", "cross", tcp + [0.0, 0.0, HOVER], tool_rot.as_quat(), "open",
+                      0.01, 10.0),
+                Phase("grasp", "cross", tcp.copy(), tool_rot.as_quat(), "close", 0.005, 5.0),
+            ]
+        rel_rot = tool_rot.inv() * obj_rot
+        rel_pos = tool_rot.inv().apply(pos - tcp)
+        box_pos, box_quat = self.pose("shape box")
+        box_rot = Rotation.from_quat(box_quat)
+        target_yaw = nearest_symmetric_yaw(yaw_of(box_quat), np.pi / 2, reference=yaw_of(quat))
+        obj_target = Rotation.from_euler("z", target_yaw)
+        tool_target = obj_target * rel_rot.inv()
+        top = box_pos + box_rot.apply([0.0, 0.0, BOX_HEIGHT])
+
+        def tcp_for(center_z: float) -> np.ndarray:
+            return np.array([top[0], top[1], center_z]) - tool_target.apply(rel_pos)
+
+        above = tcp_for(top[2] + THICKNESS + 0.04)
+        inserted = tcp_for(top[2] - THICKNESS / 2 - 0.005)
+        q = tool_target.as_quat()
+        tol = self.orientation_tolerance_deg / 2
+        phases += [
+            Phase("lift", "cross", lift_pos, tool_rot.as_quat(), None, 0.02, 10.0),
+            Phase("transport", "cross", above, tool_rot.as_quat(), None, 0.01, 10.0),
+            Phase("orient", "cross", above, q, None, 0.005, tol),
+            Phase("insert", "cross", inserted, q, None, 0.004, tol),
+            Phase("release", "cross", inserted, q, "open", 0.01, tol),
+        ]
+        return phases
