@@ -111,3 +111,23 @@ def export(
     for name, rows in written["rows"].items():
         typer.echo(f"{name}: {rows} rows -> {written[name]}")
     typer.echo(f"data dictionary -> {written['data_dictionary']}")
+
+
+@app.command("withdraw")
+def withdraw(
+    data: Path = DATA_OPTION,
+    participant: str = typer.Option(..., "--participant", help="Participant id to withdraw."),
+) -> None:
+    """Withdraw an unfinished session: its data stays, its counterbalancing slot is offered again."""
+    from hitl_study.study.store import DB_NAME, Store
+
+    if not (data / DB_NAME).exists():
+        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data)
+    with Store(data) as store:
+        session = store.session_for(participant)
+        if session is None:
+            raise UserInputError(f"participant {participant!r} has no session in {data}")
+        if session.status == "completed":
+            raise UserInputError(f"participant {participant!r} has completed: nothing to withdraw")
+        store.set_session_status(session.id, "withdrawn", note="withdrawn by the experimenter")
+    typer.echo(f"participant {participant}: withdrawn (slot {session.slot} is free again)")

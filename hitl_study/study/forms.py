@@ -13,8 +13,8 @@ from typing import Any
 
 from hitl_study.study.apparatus import BlockExperience, Respondent
 from hitl_study.study.store import SessionRow, Store
-from hitl_study.surveys import FormInterrupted, StoredAnswer, expand_items, item_score, load_form
-from hitl_study.surveys import score_form
+from hitl_study.surveys import StoredAnswer, expand_items, item_score, load_form, score_form
+from hitl_study.surveys.terminal import FormInterrupted
 
 FormInterruptedError = FormInterrupted
 
@@ -84,7 +84,7 @@ def give_form(
     seed = zlib.crc32(f"{session.seed}/{method}/{task}/{ref.form}".encode())
     items = expand_items(form, dict(ref.options), seed)
     presentation = {"options": dict(ref.options), "seed": seed,
-                    "items": [item.id for item in items]}
+                    "items": [item.describe() for item in items]}
     form_id = store.start_form(session.id, method, task, ref.form, presentation,
                                respondent.synthetic)
     sink = StoreAnswerSink(store, form_id, items, respondent.synthetic)

@@ -259,6 +259,14 @@ def run_trial(
     return TrialResult(trial, outcome, time_s, counts["required"], counts["requested"], switches)
 
 
+def _familiarization_over(experimenter: Experimenter) -> bool:
+    """Polled each familiarization tick: SKIP ends it, ABORT ends the session."""
+    commands = experimenter.poll()
+    if Command.ABORT in commands:
+        raise SessionAbortedError("aborted during familiarization")
+    return Command.SKIP in commands
+
+
 def _block_results(store: Store, block_id: int) -> list[TrialResult]:
     rows = store.db.execute(
         "SELECT * FROM trials WHERE block_id=? AND status='completed' ORDER BY trial", (block_id,)
@@ -338,8 +346,7 @@ def run_session(
                 if protocol.familiarization_s > 0 and not skip_familiarization:
                     say(f"familiarization with {plan.method} ({protocol.familiarization_s:g} s)")
                     seconds = apparatus.familiarize(
-                        protocol.familiarization_s,
-                        lambda: Command.SKIP in experimenter.poll(),
+                        protocol.familiarization_s, lambda: _familiarization_over(experimenter)
                     )
                 store.add_event(session.id, "familiarization", block_id=block_id,
                                 data={"method": plan.method, "seconds": seconds})

@@ -65,8 +65,8 @@ class StandInApparatus:
 
     def start_trial(self, trial: int, seed: int) -> None:
         rng = np.random.default_rng([seed, zlib.crc32(self.task.encode()), self.participant_seed])
-        self.distance = 0.3 + 0.3 * rng.random()
-        self.speed = 0.01 * self.skill * (0.6 + _unit(self.method))
+        self.distance = 0.2 + 0.2 * rng.random()
+        self.speed = 0.06 * self.skill * (0.8 + 0.4 * _unit(self.method))
         self.position = 0.0
         self.switches = 0
         self.ticks = 0
@@ -112,7 +112,8 @@ class StandInRespondent:
 
         badness = min(1.0, experience.mean_time_s / experience.timeout_s)
         answers: dict[str, Any] = {}
-        for item in items:
+        for presented in items:
+            item = presented.item
             noise = self.rng.normal(0, 0.1)
             level = float(np.clip(1 - badness + noise, 0, 1))  # 1 = most favourable
             if item.type == "likert":

@@ -55,7 +55,7 @@ def test_malformed_protocol_names_file_line_key(tmp_path, case):
 def test_unknown_form_is_refused(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text(PROTOCOL.replace("after_method: [sus]", "after_method: [suss]"))
-    with pytest.raises(UserInputError, match=r"bad.yaml:15: forms.after_method.0: unknown form 'suss'"):
+    with pytest.raises(UserInputError, match=r"bad.yaml:14: forms.after_method.0: unknown form 'suss'"):
         load_protocol(path)
 
 

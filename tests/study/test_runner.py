@@ -95,7 +95,7 @@ def test_experimenter_commands_end_trials_and_count_resets(protocol_file, tmp_pa
     assert first["success"] == 0
     assert first["resets_requested"] == 1
     assert first["resets_required"] >= 1
-    assert first["completion_time_s"] == pytest.approx(7 / 30)  # ticks before the failure command
+    assert first["completion_time_s"] == pytest.approx(10 / 30)  # one tick per poll before the failure
 
 
 def test_timeout_is_a_failure_recorded_at_the_timeout(protocol_file, tmp_path):
@@ -145,3 +145,18 @@ def test_store_refuses_other_schema_versions(tmp_path):
     (tmp_path / "x" / "study.sqlite").write_text("not a database at all" * 100)
     with pytest.raises(UserInputError, match="not a hitl_study store"):
         Store(tmp_path / "x")
+
+
+def test_withdrawn_slot_is_offered_again(protocol_file, tmp_path):
+    from hitl_study.cli import main
+
+    data = tmp_path / "d"
+    _run(protocol_file, data, "P01", experimenter=ScriptedExperimenter({0: [Command.ABORT]}))
+    assert main(["withdraw", "--data", str(data), "--participant", "P01"]) == 0
+    _run(protocol_file, data, "P02")
+    with Store(data) as store:
+        assert store.session_for("P02").slot == 0
+        assert store.session_for("P01").status == "withdrawn"
+    with pytest.raises(UserInputError, match="withdrawn"):
+        _run(protocol_file, data, "P01", resume=True)
+    assert main(["withdraw", "--data", str(data), "--participant", "P02"]) == 2
