@@ -1,0 +1,171 @@
+"""Two-way repeated-measures ANOVA (method x task) and paired post-hoc t tests, focal vs baselines."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+import pingouin as pg
+from scipy import stats
+
+from hitl_study import constants as C
+from hitl_study.analysis import names as N
+from hitl_study.analysis.cells import complete_cases, paired, row_values
+
+
+def _num(value) -> float | None:
+    """JSON-friendly float (None for NaN/None)."""
+    if value is None:
+        return None
+    value = float(value)
+    return None if not np.isfinite(value) else value
+
+
+def adjust(pvalues: list[float | None], method: str) -> list[float | None]:
+    """Adjust a family of p-values (``holm``, ``bonferroni`` or ``none``); missing ones stay None.
+
+    References
+    ----------
+    Holm, S. (1979). A simple sequentially rejective multiple test procedure. Scand. J. Stat. 6, 65-70.
+    """
+    finite = [i for i, p in enumerate(pvalues) if p is not None and np.isfinite(p)]
+    out: list[float | None] = [None] * len(pvalues)
+    if not finite:
+        return out
+    raw = [pvalues[i] for i in finite]
+    adjusted = raw if method == "none" else list(
+        pg.multicomp(raw, method="bonf" if method == "bonferroni" else method)[1])
+    for i, p in zip(finite, adjusted):
+        out[i] = float(p)
+    return out
+
+
+def _effect_name(source: str) -> str:
+    return source.replace(" * ", ":")
+
+
+def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[str]) -> dict:
+    """Repeated-measures ANOVA of per-participant cell means, method x task (one-way if one task).
+
+    Parameters
+    ----------
+    cells : pandas.DataFrame
+        ``participant, method, task, value`` (one row per cell, see :func:`cells.metric_cells`).
+    metric : str
+        Name recorded in the result.
+    methods, tasks : list of str
+        Factor levels; participants lacking any method x task cell are dropped (and listed).
+
+    Returns
+    -------
+    dict
+        ``metric, test ("rm_anova"), factors {method: [...], task: [...]}, n, participants, dropped,
+        effects``; each effect has ``effect`` (``method``, ``task``, ``method:task``), ``F, df1,
+        df2, p, eps, p_gg, df1_gg, df2_gg, np2, ng2, mauchly_W, mauchly_p, sphericity``.
+
+    Notes
+    -----
+    pingouin 0.7.0 ``rm_anova`` with ``correction=True`` gives the Greenhouse-Geisser epsilon and
+    corrected p and Mauchly's test; the corrected degrees of freedom are eps x df. Partial and
+    generalized eta squared come from two calls (``effsize='np2'`` and ``'ng2'``).
+
+    References
+    ----------
+    Bakeman, R. (2005). Recommended effect size statistics for repeated measures designs.
+    Behavior Research Methods, 37(3), 379-384.
+    """
+    complete, dropped = complete_cases(cells, methods, tasks)
+    within = [C.METHOD, C.TASK] if len(tasks) > 1 else C.METHOD
+    result = {"metric": metric, "test": "rm_anova",
+              "factors": {C.METHOD: methods, C.TASK: tasks},
+              "n": int(complete[C.PARTICIPANT].nunique()),
+              "participants": sorted(complete[C.PARTICIPANT].unique().tolist()),
+              N.DROPPED: dropped, "effects": []}
+    if result["n"] < 2 or len(methods) < 2:
+        result["error"] = "needs at least 2 complete participants and 2 methods"
+        return result
+    tables = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for effsize in ("np2", "ng2"):
+            tables[effsize] = pg.rm_anova(data=complete, dv=N.VALUE, within=within,
+                                          subject=C.PARTICIPANT, detailed=True,
+                                          correction=True, effsize=effsize)
+    np2, ng2 = tables["np2"], tables["ng2"]
+    error_df = None
+    if "DF" in np2.columns:  # one-way layout: an Error row carries the denominator df
+        error_df = float(np2.loc[np2["Source"] == "Error", "DF"].iloc[0])
+    for i, row in np2.iterrows():
+        if row["Source"] == "Error":
+            continue
+        df1 = float(row["ddof1"] if "ddof1" in np2.columns else row["DF"])
+        df2 = float(row["ddof2"]) if error_df is None else error_df
+        eps = _num(row.get("eps", 1.0))
+        eps = 1.0 if eps is None else min(eps, 1.0)
+        p_gg = row.get("p_GG_corr", row["p_unc"])
+        if pd.isna(p_gg):
+            p_gg = row["p_unc"]
+        result["effects"].append({
+            N.EFFECT: _effect_name(row["Source"]),
+            "F": _num(row["F"]), "df1": df1, "df2": df2, "p": _num(row["p_unc"]),
+            "eps": eps, "p_gg": _num(p_gg), "df1_gg": df1 * eps, "df2_gg": df2 * eps,
+            "np2": _num(row["np2"]), "ng2": _num(ng2.loc[i, "ng2"]),
+            "mauchly_W": _num(row.get("W_spher")), "mauchly_p": _num(row.get("p_spher")),
+            "sphericity": None if pd.isna(row.get("sphericity")) else bool(row.get("sphericity")),
+        })
+    return result
+
+
+def paired_posthoc(
+    cells: pd.DataFrame,
+    metric: str,
+    focal: str,
+    baselines: list[str],
+    tasks: list[str],
+    better: str,
+    correction: str,
+    alpha: float,
+) -> list[dict]:
+    """Paired t tests of the focal method against each baseline, within each task and overall.
+
+    Participants are paired by id; those without both values are dropped and listed. The p-values of
+    one row (task or Overall) across the baselines form one family for ``correction``.
+
+    Returns
+    -------
+    list of dict
+        One per row x baseline: ``metric, row, focal, baseline, n, mean_focal, mean_baseline,
+        mean_diff, t, df, p, p_adj, correction, dz, better, significant, dropped``. ``better``
+        is direction aware (lower or higher is better per ``better``); ``significant`` means
+        ``p_adj < alpha`` *and* better.
+    """
+    out = []
+    for row in [*tasks, N.OVERALL]:
+        family = []
+        f_values = row_values(cells, focal, row, tasks)
+        for baseline in baselines:
+            pairs, dropped = paired(f_values, row_values(cells, baseline, row, tasks), focal, baseline)
+            n = len(pairs)
+            entry = {"metric": metric, "test": "paired_t", "row": row, "focal": focal,
+                     "baseline": baseline, "n": n, N.DROPPED: dropped,
+                     "mean_focal": None, "mean_baseline": None, "mean_diff": None,
+                     "t": None, "df": None, "p": None, "dz": None}
+            if n >= 2:
+                diff = pairs["focal"] - pairs["baseline"]
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    res = stats.ttest_rel(pairs["focal"], pairs["baseline"])
+                sd = float(diff.std(ddof=1))
+                entry.update(mean_focal=float(pairs["focal"].mean()),
+                             mean_baseline=float(pairs["baseline"].mean()),
+                             mean_diff=float(diff.mean()), t=_num(res.statistic), df=n - 1,
+                             p=_num(res.pvalue), dz=_num(diff.mean() / sd) if sd > 0 else None)
+            family.append(entry)
+        for entry, p_adj in zip(family, adjust([e["p"] for e in family], correction)):
+            diff = entry["mean_diff"]
+            is_better = diff is not None and (diff < 0 if better == "lower" else diff > 0)
+            entry.update(p_adj=p_adj, correction=correction, better=bool(is_better),
+                         significant=bool(is_better and p_adj is not None and p_adj < alpha))
+            out.append(entry)
+    return out

@@ -1,0 +1,222 @@
+"""The whole analysis, from exported tables to OUT: statistics, table, sentences, figures, report.
+
+Entry points: :func:`run_statistics` (numbers only, no files), :func:`analyze` (everything into a
+directory) and :func:`run_analysis` (load files, then analyze; what the CLI calls).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from hitl_study import constants as C
+from hitl_study.analysis import names as N
+from hitl_study.analysis.anova import paired_posthoc, rm_anova
+from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, success_cells
+from hitl_study.analysis.cells import metric_cells
+from hitl_study.analysis.io import StudyTables, load_tables
+from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
+from hitl_study.analysis.provenance import analysis_provenance
+from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
+from hitl_study.analysis.table import ResultsTable, build_table, write_table
+from hitl_study.errors import UserInputError
+
+
+@dataclass
+class StudyStatistics:
+    """Everything computed, before anything is written.
+
+    Attributes
+    ----------
+    results : dict
+        What goes into results.json (keys listed in :func:`run_statistics`).
+    table : ResultsTable or None
+        None when no table metric is in the data (a Likert-only analysis).
+    cells : dict
+        Metric name -> cell means (``participant, method, task, value, n_trials``); ``success`` and
+        ``likert`` (with an ``item`` column) when analysed.
+    methods, tasks : list of str
+        Levels found in the trials, in spec order.
+    """
+
+    results: dict
+    table: ResultsTable | None
+    cells: dict = field(default_factory=dict)
+    methods: list[str] = field(default_factory=list)
+    tasks: list[str] = field(default_factory=list)
+
+
+def _levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
+    present = set(tables.trials[C.METHOD])
+    if tables.scores is not None:
+        present |= set(tables.scores[C.METHOD])
+    methods = order_levels(present, spec.methods)
+    tasks = order_levels(set(tables.trials[C.TASK]) - {C.ALL_TASKS}, spec.tasks)
+    for key, wanted in (("focal", [spec.focal]), ("baselines", [b.method for b in spec.baselines])):
+        missing = [m for m in wanted if m not in methods]
+        if missing:
+            raise UserInputError(
+                f"method(s) {', '.join(missing)} not in the trials (methods found: "
+                f"{', '.join(methods)})", key=key)
+    return methods, tasks
+
+
+def _collect_dropped(results: dict) -> list[dict]:
+    """Flatten every test's dropped participants into ``{test, participant, reason}`` rows."""
+    rows = []
+
+    def visit(entry: dict) -> None:
+        name = " ".join(str(entry[k]) for k in ("test", "metric", "item", "row") if entry.get(k))
+        if entry.get("baseline"):
+            name += f" {entry['focal']} vs {entry['baseline']}"
+        for d in entry.get(N.DROPPED, []):
+            rows.append({"test": name, C.PARTICIPANT: d[C.PARTICIPANT], N.REASON: d[N.REASON]})
+
+    for section in ("anova", "posthoc"):
+        for entries in results[section].values():
+            for entry in entries if isinstance(entries, list) else [entries]:
+                visit(entry)
+    for section in ("cochran", "mcnemar", "friedman", "wilcoxon"):
+        for entry in results[section]:
+            visit(entry)
+    return rows
+
+
+def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
+    """Run every test of ``spec`` on the tables.
+
+    Returns
+    -------
+    StudyStatistics
+        ``results`` has the keys ``title, alpha, focal, baselines, methods, tasks, n_participants,
+        participants, skipped, notes, anova`` (metric -> rm_anova result), ``posthoc`` (metric ->
+        paired t entries), ``cochran, mcnemar, friedman, wilcoxon`` (lists), ``dropped`` (all tests'
+        ``{test, participant, reason}``) and ``table`` (rows of the results table).
+    """
+    methods, tasks = _levels(tables, spec)
+    baselines = [b.method for b in spec.baselines]
+    trials, scores = tables.trials, tables.scores
+    results: dict = {"title": spec.title, "alpha": spec.alpha, "focal": spec.focal,
+                     "baselines": baselines, "methods": methods, "tasks": tasks,
+                     "n_participants": int(trials[C.PARTICIPANT].nunique()),
+                     "participants": sorted(trials[C.PARTICIPANT].unique().tolist()),
+                     N.SKIPPED: [], "notes": [], "anova": {}, "posthoc": {}, "cochran": [],
+                     "mcnemar": [], "friedman": [], "wilcoxon": []}
+    cells: dict = {}
+    groups = []
+    for metric in spec.metrics:
+        mc = metric_cells(metric, trials, scores)
+        if isinstance(mc, str):
+            results[N.SKIPPED].append(mc)
+            continue
+        if mc.note:
+            results["notes"].append(mc.note)
+        m_tasks = order_levels(set(mc.cells[C.TASK]), spec.tasks)
+        m_methods = [m for m in methods if m in set(mc.cells[C.METHOD])]
+        cells[metric.name] = mc.cells
+        anova = rm_anova(mc.cells, metric.name, m_methods, m_tasks)
+        anova["columns"] = list(mc.columns)
+        results["anova"][metric.name] = anova
+        results["posthoc"][metric.name] = paired_posthoc(
+            mc.cells, metric.name, spec.focal, [b for b in baselines if b in m_methods], m_tasks,
+            metric.better, spec.correction, spec.alpha)
+        if metric.table:
+            groups.append((metric.name, metric.label, metric.decimals, mc.cells,
+                           results["posthoc"][metric.name]))
+    if spec.success is not None and spec.success.column in trials.columns:
+        column = spec.success.column
+        for row in [*tasks, N.OVERALL]:
+            results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
+            results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
+                                                      tasks, spec.correction, spec.alpha))
+        cells["success"] = success_cells(trials, column)
+        if spec.success.table:
+            groups.append(("success", spec.success.label, spec.success.decimals, cells["success"],
+                           results["mcnemar"]))
+    elif spec.success is not None:
+        results[N.SKIPPED].append(f"{spec.success.label}: skipped, column {spec.success.column} "
+                                  "absent from trials")
+    _likert(spec, scores, methods, results, cells)
+    if not groups and not results["friedman"]:
+        raise UserInputError("nothing to analyse: none of the spec's metrics is in the data "
+                             f"({'; '.join(results[N.SKIPPED])})")
+    table = build_table(spec, groups, tasks, methods) if groups else None
+    if table is None:
+        results[N.SKIPPED].append("results table: skipped, none of its metrics is in the data")
+    results[N.DROPPED] = _collect_dropped(results)
+    results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
+    return StudyStatistics(results, table, cells, methods, tasks)
+
+
+def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str], results: dict,
+            cells: dict) -> None:
+    likert = spec.likert
+    if likert is None:
+        return
+    if scores is None or not (scores[C.FORM] == likert.form).any():
+        results[N.SKIPPED].append(f"Likert ({likert.form}): skipped, no such form in scores")
+        return
+    lc = likert_cells(scores, likert)
+    cells["likert"] = lc
+    baselines = [b.method for b in spec.baselines]
+    l_methods = [m for m in methods if m in set(lc[C.METHOD])]
+    for task in order_levels(set(lc[C.TASK]), spec.tasks):
+        for item in [i for i in likert.items if i in set(lc[C.ITEM])]:
+            results["friedman"].append(friedman(lc, item, task, l_methods))
+            results["wilcoxon"].extend(wilcoxon_posthoc(
+                lc, item, task, spec.focal, [b for b in baselines if b in l_methods],
+                spec.wilcoxon, spec.correction, spec.alpha))
+
+
+def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: bool = False,
+            spec_path: str | Path | None = None) -> StudyStatistics:
+    """Run the statistics and write every output into ``out``.
+
+    Writes ``results.json``, ``results.md``, ``table.md|tex|csv``, ``figures/*.png|svg|csv`` and
+    ``report.html``.
+
+    Parameters
+    ----------
+    tables : StudyTables
+    spec : AnalysisSpec
+    out : str or Path
+        Output directory (created).
+    progress : bool
+        Show a rich progress bar on stderr.
+    spec_path : str or Path, optional
+        Where the spec came from (recorded in the provenance).
+
+    Returns
+    -------
+    StudyStatistics
+    """
+    from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    from rich.progress import Progress
+
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("statistics", total=3)
+        stats = run_statistics(tables, spec)
+        stats.results["provenance"] = analysis_provenance(tables, spec, spec_path)
+        bar.update(task, advance=1, description="figures and report")
+        write_outputs(stats, spec, out, lambda: bar.update(task, advance=1))
+    return stats
+
+
+def run_analysis(
+    out: str | Path,
+    data: str | Path | None = None,
+    trials: str | Path | None = None,
+    scores: str | Path | None = None,
+    spec: str | Path | None = None,
+    progress: bool = False,
+) -> StudyStatistics:
+    """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``."""
+    analysis_spec = load_spec(spec)
+    tables = load_tables(data=data, trials=trials, scores=scores)
+    return analyze(tables, analysis_spec, out, progress=progress, spec_path=spec)

@@ -1,0 +1,174 @@
+"""Write the analysis outputs into OUT, ending with a self-contained report.html.
+
+The report embeds SVG figures inline (PNG as base64 when SVG is not drawn), so it works offline as
+one file.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import jinja2
+from markupsafe import Markup
+
+from hitl_study import constants as C
+from hitl_study.analysis import apa, figures
+from hitl_study.analysis import names as N
+from hitl_study.analysis.sentences import (anova_sentences, likert_sentences, results_markdown,
+                                           success_sentences)
+from hitl_study.analysis.spec import AnalysisSpec
+from hitl_study.analysis.table import write_table
+
+HTML_WRAP = {"bold": "<b>{}</b>", "underline": "<u>{}</u>", "italic": "<i>{}</i>"}
+
+TEMPLATE = jinja2.Template("""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{{ title }}</title>
+<style>
+body { font-family: sans-serif; max-width: 72rem; margin: 1.5rem auto; padding: 0 1rem; color: #222; }
+table { border-collapse: collapse; margin: .6rem 0; font-size: .85rem; }
+th, td { border-bottom: 1px solid #ccc; padding: .2rem .5rem; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+.legend, .muted { color: #555; font-size: .85rem; }
+figure { margin: 1rem 0; } figure svg, figure img { max-width: 100%; height: auto; }
+li { margin: .15rem 0; }
+</style></head><body>
+<h1>{{ title }}</h1>
+<p>{{ summary }}</p>
+{% if notes %}<ul class="muted">{% for n in notes %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
+{% if table_html %}<h2>Results table</h2>
+{{ table_html }}
+<p class="legend">{{ legend }}</p>{% endif %}
+<h2>Statistical tests</h2>
+{% for heading, lines in sections %}<h3>{{ heading }}</h3><ul>{% for l in lines %}<li>{{ l }}</li>{% endfor %}</ul>{% endfor %}
+<h2>Figures</h2>
+{% for caption, body in figures %}<figure>{{ body }}<figcaption class="muted">{{ caption }}</figcaption></figure>{% endfor %}
+<h2>Dropped participants</h2>
+{% if dropped %}<table><tr><th>Participant</th><th>Test</th><th>Reason</th></tr>
+{% for d in dropped %}<tr><td>{{ d.participant }}</td><td>{{ d.test }}</td><td>{{ d.reason }}</td></tr>{% endfor %}
+</table>{% else %}<p>None: every test used every participant.</p>{% endif %}
+<h2>Provenance</h2>
+<table>{% for k, v in provenance %}<tr><td>{{ k }}</td><td><code>{{ v }}</code></td></tr>{% endfor %}</table>
+</body></html>
+""", autoescape=True)
+
+
+def table_html(stats) -> str:
+    """The results table as an HTML ``<table>`` with grouped headers and marks."""
+    table = stats.table
+    cells = {(r.row, r.metric, r.method): r for r in table.frame.itertuples(index=False)}
+    labels = {r.method: r.method_label for r in table.frame.itertuples()}
+    k = len(table.methods)
+    head1 = "<th></th>" + "".join(f'<th colspan="{k}" style="text-align:center">{html.escape(label)}</th>'
+                                  for _, label in table.groups)
+    head2 = "<th>Task</th>" + "".join(f"<th>{html.escape(labels[m])}</th>"
+                                      for _ in table.groups for m in table.methods)
+    body = []
+    for row in table.rows:
+        first = cells[(row, table.groups[0][0], table.methods[0])].row_label
+        tds = []
+        for g, _ in table.groups:
+            for m in table.methods:
+                c = cells[(row, g, m)]
+                text = html.escape(c.cell)
+                for mark in filter(None, c.marks.split(";")):
+                    text = HTML_WRAP[mark].format(text)
+                tds.append(f"<td>{text}</td>")
+        body.append(f"<tr><td>{html.escape(first)}</td>{''.join(tds)}</tr>")
+    return f"<table><tr>{head1}</tr><tr>{head2}</tr>{''.join(body)}</table>"
+
+
+def _embed(paths: list[Path]) -> str:
+    svg = next((p for p in paths if p.suffix == ".svg"), None)
+    if svg is not None:
+        text = svg.read_text(encoding="utf-8")
+        return text[text.index("<svg"):]
+    png = next(p for p in paths if p.suffix == ".png")
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    return f'<img alt="{png.stem}" src="data:image/png;base64,{data}">'
+
+
+def draw_figures(stats, spec: AnalysisSpec, out: Path) -> list[tuple[str, list[Path]]]:
+    """Draw every figure the spec asks for (and the data allows) into ``out``.
+
+    Returns
+    -------
+    list of (caption, paths)
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    results, drawn = stats.results, []
+    for name in spec.figures.boxplots:
+        if name in stats.cells:
+            metric = spec.metric(name)
+            tasks = [t for t in stats.tasks if t in set(stats.cells[name][C.TASK])] or \
+                sorted(set(stats.cells[name][C.TASK]))
+            paths = figures.box_plot(stats.cells[name], results["posthoc"][name], metric.label,
+                                     f"{name}_box", tasks, stats.methods, spec, out)
+            drawn.append((f"{metric.label}: box plots of per-participant means per task and "
+                          "method, points = participants.", paths))
+    bars = spec.figures.bars
+    if bars and bars in stats.cells:
+        metric = spec.metric(bars)
+        tasks = [t for t in stats.tasks if t in set(stats.cells[bars][C.TASK])]
+        paths = figures.bar_chart(stats.cells[bars], results["posthoc"][bars], metric.label,
+                                  f"{bars}_bars", tasks, stats.methods, spec, out)
+        drawn.append((f"{metric.label}: mean per method and task, error bars ±1 "
+                       f"{spec.figures.error_bars.upper()} over participants.", paths))
+    if spec.figures.radar and "likert" in stats.cells:
+        cells = stats.cells["likert"]
+        tasks = [t.id for t in spec.tasks if t.id in set(cells[C.TASK])] or sorted(set(cells[C.TASK]))
+        methods = [m for m in stats.methods if m in set(cells[C.METHOD])]
+        paths = figures.radar(cells, results["wilcoxon"], tasks, methods, spec, out)
+        drawn.append((f"Likert items ({spec.likert.min:g}..{spec.likert.max:g}): means per task, "
+                      "one polygon per method.", paths))
+    return drawn
+
+
+def _provenance_rows(prov: dict) -> list[tuple[str, str]]:
+    rows = [("protocol hash", prov.get("protocol_hash") or "not given (no provenance.json)"),
+            ("analysed at", prov["analysed_at"]), ("python", prov["python"]),
+            ("spec", f"{prov['spec_path'] or 'built-in default'} {prov['spec_sha256'] or ''}")]
+    rows += [(f"input {path}", sha) for path, sha in prov["inputs"].items()]
+    rows += [(f"version {k}", v or "not installed") for k, v in prov["versions"].items()]
+    rows += [(f"data: {k}", json.dumps(v) if not isinstance(v, str) else v)
+             for k, v in prov["data"].items() if k != "protocol_hash"]
+    return rows
+
+
+def write_outputs(stats, spec: AnalysisSpec, out: Path, tick: Callable[[], None] = lambda: None) -> list[Path]:
+    """Write results.json, results.md, the table files, figures and report.html into ``out``."""
+    results = stats.results
+    (out / N.RESULTS_JSON).write_text(json.dumps(results, indent=2, ensure_ascii=False,
+                                                 allow_nan=False), encoding="utf-8")
+    written = [out / N.RESULTS_JSON]
+    if stats.table is not None:
+        written += write_table(stats.table, out)
+    (out / N.RESULTS_MD).write_text(results_markdown(results, spec), encoding="utf-8")
+    written.append(out / N.RESULTS_MD)
+    drawn = draw_figures(stats, spec, out / N.FIGURES_DIR)
+    tick()
+    sections = anova_sentences(results, spec)
+    if results["cochran"]:
+        sections.append(("Success", success_sentences(results, spec)))
+    if results["friedman"]:
+        w = spec.wilcoxon
+        sections.append((f"Likert items (Wilcoxon: method = {w.method}, zero_method = "
+                         f"{w.zero_method}, continuity correction = {w.correction})",
+                         likert_sentences(results, spec)))
+    summary = (f"{results['n_participants']} participants; methods: "
+               f"{', '.join(spec.method_label(m) for m in results['methods'])}; tasks: "
+               f"{', '.join(spec.task_label(t) for t in results['tasks'])}; "
+               f"α = {apa.short(spec.alpha)}; focal method {spec.method_label(spec.focal)}.")
+    page = TEMPLATE.render(
+        title=spec.title, summary=summary, notes=results[N.SKIPPED] + results["notes"],
+        table_html=Markup(table_html(stats)) if stats.table is not None else "",
+        legend=stats.table.legend if stats.table is not None else "",
+        sections=sections, dropped=results[N.DROPPED],
+        figures=[(caption, Markup(_embed(paths))) for caption, paths in drawn],
+        provenance=_provenance_rows(results["provenance"]))
+    (out / N.REPORT_HTML).write_text(page, encoding="utf-8")
+    tick()
+    return [*written, *(p for _, paths in drawn for p in paths), out / N.REPORT_HTML]

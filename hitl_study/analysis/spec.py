@@ -1,0 +1,201 @@
+"""Analysis specifications: which metrics, which tests, alpha, the focal method and its baselines.
+
+A spec is a YAML file validated by :class:`AnalysisSpec` (unknown keys are errors that name the file,
+line and key). ``AnalysisSpec()`` with no arguments *is* the HITL-D study's analysis; the shipped
+``analysis/user_study.yaml`` spells the same values out.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from hitl_study import constants as C
+from hitl_study.config import StrictModel, load_yaml_model
+
+Mark = Literal["bold", "underline", "italic"]
+Direction = Literal["lower", "higher"]
+
+LIKERT_ITEMS = ("Confidence", "Easier", "Independence", "Intuitive", "Precision", "Predictable", "Undo")
+
+
+class Level(StrictModel):
+    """A factor level: the id used in the data and the label shown in tables and figures."""
+
+    id: str = Field(min_length=1)
+    label: str = Field(min_length=1)
+
+
+class Baseline(StrictModel):
+    """A method the focal method is compared with, and the table mark for "significantly better"."""
+
+    method: str = Field(min_length=1)
+    mark: Mark
+
+
+class MetricSpec(StrictModel):
+    """A continuous metric analysed by a two-way repeated-measures ANOVA and paired post-hoc tests.
+
+    ``source: trials`` sums ``columns`` per trial (columns absent from the data are skipped, said
+    once); ``source: scores`` takes the ``score`` of ``form``/``scale`` rows.
+    """
+
+    name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_]+$")
+    label: str = Field(min_length=1)
+    source: Literal["trials", "scores"]
+    columns: tuple[str, ...] = ()
+    form: str | None = None
+    scale: str | None = None
+    better: Direction = "lower"
+    decimals: int = Field(default=1, ge=0, le=6)
+    table: bool = True
+
+    @model_validator(mode="after")
+    def _check_source(self) -> MetricSpec:
+        if self.source == "trials" and not self.columns:
+            raise ValueError(f"metric {self.name!r}: source 'trials' needs 'columns'")
+        if self.source == "scores" and (self.form is None or self.scale is None):
+            raise ValueError(f"metric {self.name!r}: source 'scores' needs 'form' and 'scale'")
+        return self
+
+
+class SuccessSpec(StrictModel):
+    """Binary success per trial: Cochran's Q over methods, exact McNemar post-hoc tests."""
+
+    column: str = C.SUCCESS
+    label: str = "Success rate (%)"
+    decimals: int = Field(default=1, ge=0, le=6)
+    table: bool = True
+
+
+class LikertSpec(StrictModel):
+    """Likert items of one form: Friedman omnibus, Wilcoxon signed-rank post-hoc tests."""
+
+    form: str = "likert_teleop"
+    items: tuple[str, ...] = LIKERT_ITEMS
+    min: float = 1
+    max: float = 7
+
+    @model_validator(mode="after")
+    def _check_range(self) -> LikertSpec:
+        if not self.min < self.max:
+            raise ValueError(f"likert: min ({self.min}) must be below max ({self.max})")
+        return self
+
+
+class WilcoxonSpec(StrictModel):
+    """How :func:`scipy.stats.wilcoxon` is called; written into every Wilcoxon result.
+
+    The defaults match R's ``wilcox.test`` on tied data (normal approximation with continuity
+    correction, zero differences dropped), the usual case for Likert items.
+    """
+
+    method: Literal["exact", "asymptotic", "auto"] = "asymptotic"
+    zero_method: Literal["wilcox", "pratt", "zsplit"] = "wilcox"
+    correction: bool = True
+
+
+class FiguresSpec(StrictModel):
+    """Which figures to draw and how."""
+
+    formats: tuple[Literal["png", "svg"], ...] = ("png", "svg")
+    dpi: int = Field(default=110, ge=30, le=600)
+    radar: bool = True
+    boxplots: tuple[str, ...] = ("completion_time", "nasa_tlx")
+    bars: str | None = "mode_switches"
+    error_bars: Literal["se", "sd"] = "se"
+
+
+def _levels(*pairs: tuple[str, str]) -> tuple[Level, ...]:
+    return tuple(Level(id=i, label=label) for i, label in pairs)
+
+
+DEFAULT_METRICS = (
+    MetricSpec(name="completion_time", label="Completion time (s)", source="trials",
+               columns=(C.COMPLETION_TIME_S,), better="lower", decimals=1),
+    MetricSpec(name="nasa_tlx", label="NASA-TLX (/100)", source="scores", form="nasa_tlx",
+               scale=C.TLX_RAW, better="lower", decimals=1),
+    MetricSpec(name="resets", label="Resets per trial", source="trials",
+               columns=(C.RESETS_REQUIRED, C.RESETS_REQUESTED), better="lower", decimals=2),
+    MetricSpec(name="mode_switches", label="Mode switches per trial", source="trials",
+               columns=(C.MODE_SWITCHES,), better="lower", decimals=1, table=False),
+)
+
+
+class AnalysisSpec(StrictModel):
+    """The whole analysis of a study. Defaults reproduce the HITL-D study (focal HITL-D, alpha .05).
+
+    Methods and tasks list the data ids in display order with their labels; ids found in the data
+    but not listed are appended with their id as label.
+    """
+
+    title: str = "HITL-D user study, stage 1"
+    alpha: float = Field(default=0.05, gt=0, lt=1)
+    focal: str = "hitl_d"
+    methods: tuple[Level, ...] = _levels(
+        ("cartesian", "Cartesian"), ("point_and_go", "Point-and-Go"), ("hitl_d", "HITL-D"))
+    tasks: tuple[Level, ...] = _levels(
+        ("unstack", "Unstack Cubes"), ("screwdriver", "Screwdriver"), ("shape_match", "Shape Match"),
+        (C.ALL_TASKS, "All tasks"))
+    baselines: tuple[Baseline, ...] = (
+        Baseline(method="point_and_go", mark="bold"), Baseline(method="cartesian", mark="underline"))
+    correction: Literal["holm", "bonferroni", "none"] = "holm"
+    metrics: tuple[MetricSpec, ...] = DEFAULT_METRICS
+    success: SuccessSpec | None = SuccessSpec()
+    likert: LikertSpec | None = LikertSpec()
+    wilcoxon: WilcoxonSpec = WilcoxonSpec()
+    figures: FiguresSpec = FiguresSpec()
+
+    @model_validator(mode="after")
+    def _check_references(self) -> AnalysisSpec:
+        names = [m.name for m in self.metrics]
+        if len(set(names)) != len(names):
+            raise ValueError(f"metric names must be unique, got {names}")
+        baselines = [b.method for b in self.baselines]
+        if not baselines:
+            raise ValueError("at least one baseline is needed")
+        if self.focal in baselines:
+            raise ValueError(f"the focal method {self.focal!r} cannot also be a baseline")
+        if len(set(baselines)) != len(baselines):
+            raise ValueError(f"baselines must be unique, got {baselines}")
+        marks = [b.mark for b in self.baselines]
+        if len(set(marks)) != len(marks):
+            raise ValueError(f"each baseline needs its own mark, got {marks}")
+        for ref in (*self.figures.boxplots, *([self.figures.bars] if self.figures.bars else [])):
+            if ref not in names:
+                raise ValueError(f"figures refer to metric {ref!r}, which is not in metrics {names}")
+        return self
+
+    def method_label(self, method: str) -> str:
+        """Display label of a method id (the id itself when the spec does not list it)."""
+        return next((m.label for m in self.methods if m.id == method), method)
+
+    def task_label(self, task: str) -> str:
+        """Display label of a task id (the id itself when the spec does not list it)."""
+        return next((t.label for t in self.tasks if t.id == task), task)
+
+    def metric(self, name: str) -> MetricSpec:
+        """The metric called ``name``."""
+        return next(m for m in self.metrics if m.name == name)
+
+
+def order_levels(present: list[str] | set[str], listed: tuple[Level, ...]) -> list[str]:
+    """Ids in ``present`` ordered as the spec lists them, unlisted ones appended in sorted order."""
+    present = set(present)
+    ordered = [level.id for level in listed if level.id in present]
+    return ordered + sorted(present - set(ordered))
+
+
+def load_spec(path: str | Path | None) -> AnalysisSpec:
+    """Read an analysis spec YAML file, or return the default (HITL-D study) spec for ``None``.
+
+    Raises
+    ------
+    UserInputError
+        Missing file, bad YAML or a schema violation, naming the file, line and key.
+    """
+    if path is None:
+        return AnalysisSpec()
+    return load_yaml_model(path, AnalysisSpec)

@@ -1,0 +1,36 @@
+"""``hitl-study analyze``: from a study's exported tables to results, table, figures and report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from hitl_study.cli import app
+
+
+@app.command()
+def analyze(
+    out: Path = typer.Option(..., "--out", help="Output directory (created)."),
+    data: Path | None = typer.Option(None, "--data", help="Export directory: trials.csv, scores.csv, "
+                                     "provenance.json."),
+    trials: Path | None = typer.Option(None, "--trials", help="trials.csv (instead of --data)."),
+    scores: Path | None = typer.Option(None, "--scores", help="scores.csv (optional)."),
+    spec: Path | None = typer.Option(None, "--spec", help="Analysis spec YAML (default: the "
+                                     "HITL-D study, as analysis/user_study.yaml)."),
+) -> None:
+    """Repeated-measures statistics, results table, APA sentences, figures and report.html."""
+    from hitl_study.analysis import names as N
+    from hitl_study.analysis.pipeline import run_analysis
+
+    console = Console(stderr=True)
+    stats = run_analysis(out, data=data, trials=trials, scores=scores, spec=spec, progress=True)
+    results = stats.results
+    for note in results[N.SKIPPED] + results["notes"]:
+        console.print(f"[yellow]note[/yellow] {note}")
+    people = sorted({d["participant"] for d in results[N.DROPPED]})
+    if people:
+        console.print(f"[yellow]dropped[/yellow] from some tests: {', '.join(people)} "
+                      f"(see {out / N.RESULTS_MD})")
+    console.print(f"{results['n_participants']} participants analysed; wrote {out / N.REPORT_HTML}")
