@@ -99,7 +99,9 @@ def resolve_source(spec: str, quaternion: Sequence[float] | None = None) -> Orie
         factory = getattr(import_module(module_name), attr)
     except (ImportError, AttributeError) as exc:
         raise UserInputError(f"controller parameter 'source' = {spec!r}: cannot import ({exc})") from None
-    source = factory() if callable(factory) and not hasattr(factory, "target") else factory
+    # a class or factory function is called; an object with target() is used as it is
+    is_factory = isinstance(factory, type) or (callable(factory) and not hasattr(factory, "target"))
+    source = factory() if is_factory else factory
     if not isinstance(source, OrientationSource):
         raise UserInputError(
             f"controller parameter 'source' = {spec!r}: {type(source).__name__} has no target()")
