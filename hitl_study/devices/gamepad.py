@@ -75,13 +75,14 @@ class GamepadDevice(InputDevice):
         self._pygame = pg
         self.raw_axes.clear()
         self.raw_buttons.clear()
-        if pg.joystick.get_count() > self.joystick_index:
+        count = pg.joystick.get_count()
+        if count > self.joystick_index:
             self._attach(pg.joystick.Joystick(self.joystick_index))
         elif self.require_joystick:
             pg.joystick.quit()
             raise UserInputError(
-                f"no joystick number {self.joystick_index} connected "
-                f"({pg.joystick.get_count()} found) for mapping {self.mapping.name!r}"
+                f"no joystick number {self.joystick_index} connected ({count} found) "
+                f"for mapping {self.mapping.name!r}"
             )
 
     def _attach(self, joystick) -> None:  # noqa: ANN001 - a pygame.joystick.JoystickType

@@ -8,9 +8,9 @@ A mapping is a YAML file validated by the pydantic models below (:func:`load_gam
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -19,16 +19,12 @@ from hitl_study.devices.base import AXES, BUTTONS, DeviceState, apply_dead_zone
 from hitl_study.errors import UserInputError
 
 MAPPINGS_DIR = Path(__file__).parent / "mappings"
+AxisName = Literal[AXES]  # unknown names are refused at their own line
+ButtonName = Literal[BUTTONS]
 
 
 def _as_list(value: Any) -> Any:
     return value if isinstance(value, list) else [value]
-
-
-def _check_names(names: Sequence[str], known: Sequence[str], what: str) -> None:
-    for name in names:
-        if name not in known:
-            raise ValueError(f"unknown logical {what} {name!r} (known: {', '.join(known)})")
 
 
 class AxisSource(StrictModel):
@@ -69,8 +65,8 @@ class GamepadMapping(StrictModel):
 
     name: str
     description: str = ""
-    axes: dict[str, list[AxisSource]] = Field(default_factory=dict)
-    buttons: dict[str, list[int]] = Field(default_factory=dict)
+    axes: dict[AxisName, list[AxisSource]] = Field(default_factory=dict)
+    buttons: dict[ButtonName, list[int]] = Field(default_factory=dict)
 
     @field_validator("axes", mode="before")
     @classmethod
@@ -86,16 +82,9 @@ class GamepadMapping(StrictModel):
             return {k: _as_list(v) for k, v in value.items()}
         return value
 
-    @field_validator("axes")
-    @classmethod
-    def _axis_names(cls, value: dict) -> dict:
-        _check_names(list(value), AXES, "axis")
-        return value
-
     @field_validator("buttons")
     @classmethod
-    def _button_names(cls, value: dict) -> dict:
-        _check_names(list(value), BUTTONS, "button")
+    def _button_indices(cls, value: dict) -> dict:
         for name, indices in value.items():
             if any(i < 0 for i in indices):
                 raise ValueError(f"button {name!r}: raw indices must be >= 0")
@@ -165,8 +154,8 @@ class KeyboardMapping(StrictModel):
 
     name: str
     description: str = ""
-    axes: dict[str, KeyAxis] = Field(default_factory=dict)
-    buttons: dict[str, list[str]] = Field(default_factory=dict)
+    axes: dict[AxisName, KeyAxis] = Field(default_factory=dict)
+    buttons: dict[ButtonName, list[str]] = Field(default_factory=dict)
 
     @field_validator("buttons", mode="before")
     @classmethod
@@ -175,17 +164,6 @@ class KeyboardMapping(StrictModel):
             return {k: _as_list(v) for k, v in value.items()}
         return value
 
-    @field_validator("axes")
-    @classmethod
-    def _axis_names(cls, value: dict) -> dict:
-        _check_names(list(value), AXES, "axis")
-        return value
-
-    @field_validator("buttons")
-    @classmethod
-    def _button_names(cls, value: dict) -> dict:
-        _check_names(list(value), BUTTONS, "button")
-        return value
 
 
 def mapping_path(name_or_path: str | Path) -> Path:
