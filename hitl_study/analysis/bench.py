@@ -1,0 +1,55 @@
+"""Benchmark: the full analysis of a 12-participant study (324 trials plus forms) into a report.
+
+Goal: <= 10 s on the project's 2-core machine, statistics, every figure (PNG and SVG) and
+report.html included.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from hitl_study.analysis.example import write_example_study
+from hitl_study.analysis.pipeline import run_analysis, run_statistics
+from hitl_study.analysis.io import load_tables
+from hitl_study.analysis.spec import AnalysisSpec
+
+GOAL_S = 10.0
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """Time the analysis of a seeded 12-participant example study.
+
+    Parameters
+    ----------
+    quick : bool
+        One repetition instead of three.
+
+    Returns
+    -------
+    dict
+        ``n_participants, n_trials, n_score_rows, repeats, analyze_full_s`` (median wall time of
+        load + statistics + table + figures + report), ``analyze_full_min_s``, ``statistics_only_s``
+        (median of :func:`run_statistics` on loaded tables), ``goal_s``, ``meets_goal``.
+    """
+    repeats = 1 if quick else 3
+    with tempfile.TemporaryDirectory() as tmp:
+        data = write_example_study(Path(tmp) / "export", n_participants=12, seed=0)
+        tables = load_tables(data=data)
+        run_statistics(tables, AnalysisSpec())  # warm imports and caches before timing
+        full, stats_only = [], []
+        for i in range(repeats):
+            start = time.perf_counter()
+            run_analysis(Path(tmp) / f"out{i}", data=data)
+            full.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            run_statistics(tables, AnalysisSpec())
+            stats_only.append(time.perf_counter() - start)
+    median = statistics.median(full)
+    return {"n_participants": 12, "n_trials": int(len(tables.trials)),
+            "n_score_rows": int(len(tables.scores)), "repeats": repeats,
+            "analyze_full_s": round(median, 3), "analyze_full_min_s": round(min(full), 3),
+            "statistics_only_s": round(statistics.median(stats_only), 3), "goal_s": GOAL_S,
+            "meets_goal": bool(median <= GOAL_S)}
