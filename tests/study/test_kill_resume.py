@@ -39,11 +39,12 @@ def _committed(data: Path) -> tuple[set, set]:
             {(r[0], r[1]) for r in partial} | {("done", len(answers))})
 
 
-def _has_session(data: Path) -> bool:
+def _session_status(data: Path) -> str | None:
     if not (data / "study.sqlite").exists():
-        return False
+        return None
     with Store(data) as store:
-        return store.session_for("K01") is not None
+        session = store.session_for("K01")
+        return None if session is None else session.status
 
 
 def test_sigkill_at_random_points_then_resume_loses_nothing(protocol_file, tmp_path):
@@ -53,7 +54,15 @@ def test_sigkill_at_random_points_then_resume_loses_nothing(protocol_file, tmp_p
     seen_trials: set = set()
     seen_answers: set = set()
     while True:
-        proc = _start(protocol_file, data, resume=_has_session(data))
+        status = _session_status(data)
+        if status == "completed":
+            if kills >= 5:
+                break
+            # it finished before being killed five times: start over in a fresh directory
+            data = tmp_path / f"data{time.monotonic_ns()}"
+            seen_trials, seen_answers = set(), set()
+            continue
+        proc = _start(protocol_file, data, resume=status is not None)
         try:
             proc.wait(timeout=rng.uniform(0.8, 2.5))
         except subprocess.TimeoutExpired:
@@ -62,21 +71,13 @@ def test_sigkill_at_random_points_then_resume_loses_nothing(protocol_file, tmp_p
             kills += 1
         else:
             assert proc.returncode == 0, proc.stderr.read().decode()
-            if kills >= 5:
-                break
-            # it finished before being killed five times: start over, slower kills come sooner
-            data = tmp_path / f"data{time.monotonic_ns()}"
-            seen_trials, seen_answers = set(), set()
-            continue
-        if _has_session(data):
+        if _session_status(data) is not None:
             trials, answers = _committed(data)
             assert seen_trials <= trials, "a committed trial was lost"
             assert {a for a in seen_answers if a[0] != "done"} <= answers, "an answer was lost"
             seen_trials, seen_answers = trials, answers
     with Store(data) as store:
         trials = trials_table(store)
-        status = store.session_for("K01").status
-    assert status == "completed"
     assert len(trials) == 12
     assert sorted(zip(trials["block"], trials["trial"])) == [
         (b, t) for b in range(1, 7) for t in (1, 2)]
