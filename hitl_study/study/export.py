@@ -14,7 +14,7 @@ import pandas as pd
 
 from hitl_study import constants as C
 from hitl_study.errors import UserInputError
-from hitl_study.study.store import DB_NAME, Store
+from hitl_study.study.store import DB_NAME, Store, now_iso
 
 DICTIONARY = {
     "trials": {
@@ -141,6 +141,31 @@ def sessions_table(store: Store) -> pd.DataFrame:
     return frame
 
 
+def study_provenance(store: Store) -> dict:
+    """Study-level provenance for ``provenance.json``.
+
+    Returns
+    -------
+    dict
+        ``study``, ``protocol_hash`` (the protocol's SHA-256; several joined by ``,`` if sessions ran
+        under different versions), ``protocol_paths``, ``hitl_study_versions``, ``packages`` (of the
+        latest session), ``exported_at``, and ``sessions`` (participant -> that session's
+        provenance).
+    """
+    sessions = store.sessions()
+    hashes = sorted({s.provenance.get("protocol_sha256", "") for s in sessions} - {""})
+    return {
+        "study": store.get_meta("study"),
+        "protocol_hash": ",".join(hashes) or None,
+        "protocol_paths": sorted({s.provenance.get("protocol_path", "") for s in sessions} - {""}),
+        "hitl_study_versions": sorted({s.provenance.get("hitl_study_version", "") for s in sessions}
+                                      - {""}),
+        "packages": sessions[-1].provenance.get("packages", {}) if sessions else {},
+        "exported_at": now_iso(),
+        "sessions": {s.participant: s.provenance for s in sessions},
+    }
+
+
 def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: str = "csv") -> dict:
     """Write the tidy tables of a study data directory.
 
@@ -171,7 +196,7 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
             "scores": scores_table(store),
             "sessions": sessions_table(store),
         }
-        provenance = {s.participant: s.provenance for s in store.sessions()}
+        provenance = study_provenance(store)
     written: dict = {"rows": {}}
     for name, frame in tables.items():
         path = out / f"{name}.{fmt}"
