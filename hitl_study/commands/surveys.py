@@ -58,7 +58,7 @@ def survey(
     items = expand_items(loaded, options, seed)
     meta = {"form": loaded.name, "title": loaded.title, "seed": seed, "options_given": options}
     sink = JsonFileSink(out, items=items, synthetic=False, meta=meta)
-    console = Console()
+    console = Console(highlight=False)
     try:
         scores = administer(loaded, sink, options, seed, console=console, items=items)
     except FormInterrupted as exc:

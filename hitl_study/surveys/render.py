@@ -19,12 +19,22 @@ def _fmt(value: Any) -> str:
     return str(int(value)) if isinstance(value, (int, float)) and float(value).is_integer() else str(value)
 
 
-def _likert_anchors(item: Any) -> Table:
-    table = Table(box=None, show_header=True, header_style="bold", pad_edge=False, padding=(0, 1),
-                  expand=True)
-    for point in range(1, item.points + 1):
-        table.add_column(str(point), justify="center", ratio=1, overflow="fold")
-    table.add_row(*(item.anchors.get(p, "") for p in range(1, item.points + 1)))
+def _likert_anchors(item: Any, width: int) -> Table:
+    """The points in a row with their anchors below when that fits, else one point per line."""
+    labels = [item.anchors.get(p, "") for p in range(1, item.points + 1)]
+    column = max(len(label) for label in labels) + 2
+    if column * item.points <= width:
+        table = Table(box=None, show_header=True, header_style="bold", pad_edge=False,
+                      padding=0)
+        for point in range(1, item.points + 1):
+            table.add_column(str(point), justify="center", width=column, no_wrap=True)
+        table.add_row(*labels)
+        return table
+    table = Table(box=None, show_header=False, pad_edge=False, padding=(0, 2))
+    table.add_column(justify="right", style="bold")
+    table.add_column()
+    for point, label in enumerate(labels, start=1):
+        table.add_row(str(point), label)
     return table
 
 
@@ -71,7 +81,7 @@ def show_item(console: Console, form: Form, presented: PresentedItem, total: int
     """Print one item: progress, label, question, definition, anchors and what to type."""
     item = presented.item
     console.print()
-    console.print(Rule(f"{form.title} · item {presented.position} of {total}", style="dim"))
+    console.print(Rule(Text(f"{form.title} · item {presented.position} of {total}"), style="dim"))
     if item.label:
         console.print(Text(item.label, style="bold"))
     console.print(item.question)
@@ -79,7 +89,7 @@ def show_item(console: Console, form: Form, presented: PresentedItem, total: int
         console.print(Text(item.definition, style="dim italic"))
     console.print()
     if item.type == "likert":
-        console.print(_likert_anchors(item))
+        console.print(_likert_anchors(item, console.width))
     elif item.type == "scale":
         console.print(_scale_bar(item))
     elif item.type == "pairwise":
@@ -110,7 +120,7 @@ def show_review(console: Console, form: Form, items: list[PresentedItem],
                 answers: dict[str, Any]) -> None:
     """Print the final confirmation screen: every item with its answer."""
     console.print()
-    console.print(Rule(f"{form.title} · review your answers", style="dim"))
+    console.print(Rule(Text(f"{form.title} · review your answers"), style="dim"))
     table = Table(box=None, pad_edge=False, padding=(0, 2), header_style="bold")
     table.add_column("#", justify="right")
     table.add_column("Item")

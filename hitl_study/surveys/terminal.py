@@ -153,7 +153,7 @@ def administer(
     its response time; keeping it with Enter changes nothing. The run starts at the first
     unanswered item; with every item answered, at the review screen.
     """
-    console = console or Console()
+    console = console or Console(highlight=False)
     read = input_fn or (lambda prompt: console.input(prompt))
     items = items if items is not None else expand_items(form, options, seed)
     answers = {item_id: stored.raw for item_id, stored in sink.answered().items()}
