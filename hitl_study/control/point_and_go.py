@@ -60,6 +60,14 @@ class PointAndGoConfig(ControllerConfig):
         gt=0.0, lt=1.0)
 
     def validate(self) -> None:
+        # faster than a cap, step()'s per-axis clipping would bend the direction of travel / sweep
+        limits = (("forward_speed", abs(self.forward_speed), min(self.linear_cap[:2])),
+                  ("vertical_speed", abs(self.vertical_speed), self.linear_cap[2]),
+                  ("sweep_rate", abs(self.sweep_rate), min(self.angular_cap)))
+        for name, value, cap in limits:
+            if value > cap:
+                raise UserInputError(
+                    f"controller parameter {name!r} = {value!r}: expected <= {cap} (its cap)")
         for mode in self.keep_flat_modes:
             if mode not in (POINT_AND_GO, ORIENT):
                 raise UserInputError(

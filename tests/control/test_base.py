@@ -44,6 +44,8 @@ def test_make_controller_builds_the_config_from_params():
         ("cartesian", {"angular_cap": [0.1, 0.0, 0.1]}, "'angular_cap' = 0.0: expected > 0.0"),
         ("point_and_go", {"keep_flat": 1}, "'keep_flat' = 1: expected true/false"),
         ("point_and_go", {"keep_flat_modes": [2]}, "'keep_flat_modes'"),
+        ("point_and_go", {"sweep_rate": -0.4}, "'sweep_rate' = 0.4: expected <= 0.3 (its cap)"),
+        ("point_and_go", {"forward_speed": 0.08}, "'forward_speed' = 0.08: expected <= 0.05"),
         ("shared_orientation", {"gain": float("nan")}, "'gain' = nan: expected a finite number"),
         ("shared_orientation", {"source": "fixed"}, "'target_quaternion' is needed"),
         ("shared_orientation", {"source": "fixed", "target_quaternion": [0, 0, 0, 2]},
