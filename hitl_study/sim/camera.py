@@ -143,6 +143,7 @@ class Camera:
         down = np.cross(forward, right)
         self.rotation = np.column_stack([right, down, forward])  # camera -> base
         self.position = np.asarray(c.eye, dtype=float)
+        self.renders = 0  # images rendered so far (rendering happens only when asked)
 
     def render(self) -> Frame:
         """Render RGB, metric depth and segmentation (TinyRenderer, works headless).
@@ -152,6 +153,7 @@ class Camera:
         Frame
         """
         c = self.config
+        self.renders += 1
         _, _, rgba, depth_buf, seg = p.getCameraImage(
             c.width, c.height, self._view, self._proj, renderer=p.ER_TINY_RENDERER,
             flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=self.client,

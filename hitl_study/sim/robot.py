@@ -61,6 +61,9 @@ class IKGains:
         Closest approach to a joint limit.
     nullspace_gain : float
         Null-space push away from limits (1/s), active inside the margin only.
+    limit_weight : float
+        Extra weight of a joint at its limit in the weighted DLS (grows quadratically inside the
+        margin), so the other joints take over its share of the motion.
     """
 
     damping: float = 0.02
@@ -68,9 +71,10 @@ class IKGains:
     orientation_gain: float = 4.0
     max_position_error_m: float = 0.01
     max_orientation_error_rad: float = 0.05
-    limit_margin_rad: float = 0.25
+    limit_margin_rad: float = 0.35
     limit_stop_rad: float = 0.02
-    nullspace_gain: float = 1.0
+    nullspace_gain: float = 0.5
+    limit_weight: float = 50.0
 
 
 @dataclass
@@ -252,9 +256,10 @@ class Gen3:
 
         Notes
         -----
-        qdot = J^T (J J^T + lambda^2 I)^-1 v + (I - J^+ J) qdot_0, with v the commanded twist (angular
-        part rotated from the tool to the base frame) plus a proportional pull towards the target
-        pose, and qdot_0 a push away from nearby joint limits. Joints are then slowed linearly inside
+        qdot = W^-1 J^T (J W^-1 J^T + lambda^2 I)^-1 v + (I - J^+ J) qdot_0, with v the commanded
+        twist plus a proportional pull towards the target pose (clipped to the caps per axis, the
+        angular part in the tool frame, then rotated to the base frame), W a diagonal weight that
+        grows for joints near a limit, and qdot_0 a push away from nearby joint limits. Joints are then slowed linearly inside
         the limit margin (no velocity towards a limit closer than ``limit_stop_rad``) and the whole
         vector is scaled to the joint speed limit, which keeps its direction.
         """
@@ -275,16 +280,21 @@ class Gen3:
         if n > g.max_orientation_error_rad:
             err_r *= g.max_orientation_error_rad / n
             self._target_rot = Rotation.from_rotvec(err_r) * rot
-        v = np.concatenate([
-            cmd.linear + g.position_gain * err_p,
-            rot.apply(cmd.angular) + g.orientation_gain * err_r,
-        ])
+        # command + pull, clipped again so catching up after a lag never exceeds the caps
+        lin_caps, ang_caps = np.array(self.limits.linear), np.array(self.limits.angular)
+        v_lin = np.clip(cmd.linear + g.position_gain * err_p, -lin_caps, lin_caps)
+        w_tool = np.clip(cmd.angular + g.orientation_gain * rot.inv().apply(err_r), -ang_caps, ang_caps)
+        v = np.concatenate([v_lin, rot.apply(w_tool)])
         q = self.joint_positions()
         jac = self._jacobian(q)
-        jjt = jac @ jac.T + g.damping**2 * np.eye(6)
-        jpinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
+        # joints near a limit get a large weight, so the redundancy moves the others instead
+        w_inv = 1.0 / self._limit_weights(q)
+        jw = jac * w_inv
+        jjt = jw @ jac.T + g.damping**2 * np.eye(6)
+        jpinv = jw.T @ np.linalg.solve(jjt, np.eye(6))
         qdot = jpinv @ v
-        qdot += (np.eye(7) - jpinv @ jac) @ self._limit_push(q)
+        # exact null-space projector (the damped one leaks into the task and makes the tool drift)
+        qdot += (np.eye(7) - np.linalg.pinv(jac, rcond=1e-3) @ jac) @ self._limit_push(q)
         qdot = self._limit_clamp(q, qdot)
         peak = np.max(np.abs(qdot))
         if peak > self.limits.joint:
@@ -303,6 +313,12 @@ class Gen3:
         lin, ang = p.calculateJacobian(self.body, self.tcp_link, [0.0, 0.0, 0.0], qa, zeros, zeros,
                                        physicsClientId=self.client)
         return np.vstack([np.asarray(lin)[:, :7], np.asarray(ang)[:, :7]])
+
+    def _limit_weights(self, q: np.ndarray) -> np.ndarray:
+        g = self.gains
+        gap = np.minimum(q - self.joint_lower, self.joint_upper - q)
+        closeness = np.clip((g.limit_margin_rad - gap) / g.limit_margin_rad, 0.0, 1.0)
+        return 1.0 + g.limit_weight * closeness**2
 
     def _limit_push(self, q: np.ndarray) -> np.ndarray:
         g = self.gains

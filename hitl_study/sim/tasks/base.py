@@ -161,11 +161,13 @@ class Task(ABC):
     Notes
     -----
     Subclasses set ``movable`` (objects a person carries), ``upright`` (objects that must not tip
-    over), and implement ``_create``, ``_layout``, ``in_target``, ``status_success`` and ``plan``.
+    over), ``anchors`` (objects placed at region samples; the others sit relative to them), and
+    implement ``_create``, ``_layout``, ``in_target``, ``status_success`` and ``plan``.
     """
 
     name: ClassVar[str] = ""
     movable: ClassVar[tuple[str, ...]] = ()
+    anchors: ClassVar[tuple[str, ...]] = ()  # objects whose xy is drawn from the region
     upright: ClassVar[tuple[str, ...]] = ()
     prompts: ClassVar[dict[str, str]] = {}
 

@@ -19,6 +19,7 @@ TUBE_OUTER, TUBE_INNER, TUBE_HEIGHT = 0.045, 0.033, 0.12
 TUBE_MASS = 0.35
 HANDLE_UP_DEG = 35.0  # largest lean of the screwdriver still counted as "handle up"
 HOVER = 0.08
+HANDLE_SPREAD_DEG = 80.0
 
 
 def _tool_for_object(obj_rot: Rotation, rel: Rotation) -> Rotation:
@@ -36,6 +37,7 @@ class Screwdriver(Task):
 
     name = "screwdriver"
     movable = ("screwdriver",)
+    anchors = ("screwdriver", "cylinder")
     upright = ("cylinder",)
     prompts = {"screwdriver": "screwdriver with a yellow handle", "cylinder": "grey hollow cylinder"}
 
@@ -50,7 +52,9 @@ class Screwdriver(Task):
     def _layout(self, rng: np.random.Generator, region: Region) -> dict[str, tuple]:
         driver_xy, tube_xy = sample_separated(rng, region, [0.11, TUBE_OUTER + 0.03],
                                               tall=[False, True])
-        yaw = rng.uniform(-np.pi, np.pi)
+        # the handle points away from the robot (within +-80 deg of the radial direction), so a top
+        # grasp turned handle-up leaves the gripper pointing outwards, not back at the robot
+        yaw = np.arctan2(driver_xy[1], driver_xy[0]) + rng.uniform(-1.0, 1.0) * np.radians(HANDLE_SPREAD_DEG)
         # lying down: local z (tip -> handle) horizontal at heading ``yaw``
         quat = (Rotation.from_euler("z", yaw) * Rotation.from_euler("y", np.pi / 2)).as_quat()
         return {

@@ -19,6 +19,7 @@ CLEARANCE = 0.003  # per side between cross and hole
 HOLE_LENGTH, HOLE_WIDTH = ARM_LENGTH + 2 * CLEARANCE, ARM_WIDTH + 2 * CLEARANCE
 BOX_MASS = 1.2
 GRASP_OFFSET = 0.03  # along the cross's local x arm, clear of the crossing arm
+GRASP_HEIGHT = 0.012  # TCP above the cross centre: the fingertips stay above the lid when inserting
 HOVER = 0.08
 
 
@@ -45,6 +46,7 @@ class ShapeMatch(Task):
 
     name = "shape_match"
     movable = ("cross",)
+    anchors = ("cross", "shape box")
     upright = ("shape box",)
     prompts = {"cross": "red cross-shaped block", "shape box": "blue shape-sorter box"}
 
@@ -110,7 +112,7 @@ class ShapeMatch(Task):
         else:
             yaw = nearest_symmetric_yaw(yaw_of(quat), np.pi)
             tool_rot = Rotation.from_quat(down_quaternion(yaw))
-            tcp = pos + obj_rot.apply([GRASP_OFFSET, 0.0, 0.0])
+            tcp = pos + obj_rot.apply([GRASP_OFFSET, 0.0, GRASP_HEIGHT])
             lift_pos = tcp + [0.0, 0.0, 0.15]
             phases += [
                 Phase("approach", "cross", tcp + [0.0, 0.0, HOVER], tool_rot.as_quat(), "open",
@@ -130,7 +132,8 @@ class ShapeMatch(Task):
             return np.array([top[0], top[1], center_z]) - tool_target.apply(rel_pos)
 
         above = tcp_for(top[2] + THICKNESS + 0.04)
-        inserted = tcp_for(top[2] - THICKNESS / 2 - 0.005)
+        # half the cross through the lid, the fingertips just above it: released, it drops in
+        inserted = tcp_for(top[2])
         q = tool_target.as_quat()
         tol = self.orientation_tolerance_deg / 2
         phases += [

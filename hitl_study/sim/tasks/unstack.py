@@ -33,6 +33,7 @@ class Unstack(Task):
 
     name = "unstack"
     movable = CUBES
+    anchors = ("red cube", "plate")
     upright = ("plate",)
     prompts = {
         "red cube": "red 5 cm cube", "green cube": "green 5 cm cube", "blue cube": "blue 5 cm cube",
@@ -50,7 +51,8 @@ class Unstack(Task):
                                               tall=[True, False])
         poses = {"plate": ((*plate_xy, PLATE_HEIGHT / 2), (0, 0, 0, 1))}
         for level, cube in enumerate(CUBES):
-            jitter = rng.uniform(-0.006, 0.006, 2)
+            # the bottom cube sits on the sampled anchor, the others a few mm off it
+            jitter = rng.uniform(-0.006, 0.006, 2) if level else np.zeros(2)
             yaw = rng.uniform(-np.pi / 4, np.pi / 4)
             z = CUBE / 2 + level * (CUBE + 0.0005)
             poses[cube] = ((*(stack_xy + jitter), z), tuple(p.getQuaternionFromEuler([0, 0, yaw])))
