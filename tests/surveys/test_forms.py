@@ -13,6 +13,8 @@ from hitl_study.errors import UserInputError
 from hitl_study.registry import FORMS
 from hitl_study.surveys import SHIPPED_DIR, expand_items, load_form
 
+REPO = Path(__file__).resolve().parents[2]
+
 # REFERENCE section 1.
 LIKERT_QUESTIONS = {
     "Confidence": "How confident are you in using the teleoperation mapping?",
@@ -185,3 +187,14 @@ def test_cli_refuses_malformed_form_in_one_line(tmp_path):
         f"error: {path}:7: items.0.question: missing required key"
     ]
     assert not (tmp_path / "a.json").exists()
+
+
+def test_the_documented_example_form_loads(tmp_path):
+    text = (REPO / "docs" / "surveys.md").read_text()
+    example = text.split("```yaml\n", 1)[1].split("```", 1)[0]
+    form = load_form(_write(tmp_path, example))
+    assert [it.type for it in form.items] == ["likert", "likert", "scale", "pairwise", "choice",
+                                              "text"]
+    assert form.item("odd").reverse is True
+    assert [p.id for p in expand_items(form)] == ["ease", "odd", "load", "hand", "device"]
+    assert len(expand_items(form, {"extra": True}, seed=1)) == 7
