@@ -114,6 +114,11 @@ def test_sigkill_mid_form_then_resume_loses_and_duplicates_nothing(tmp_path):
         "mental": 70, "physical": 20, "temporal": 50}
     assert before["finished"] is False
 
+    wrong = subprocess.run([sys.executable, "-m", "hitl_study", "survey", "nasa_tlx", "--seed",
+                            str(before["seed"] + 1), "--out", str(out)],
+                           capture_output=True, text=True, timeout=60)
+    assert wrong.returncode == 2 and f"was started with --seed {before['seed']}" in wrong.stderr
+
     child = spawn("nasa_tlx", "--out", str(out))
     child.expect_exact("Resuming: 3 of 6 items already answered.")
     child.expect_exact("item 4 of 6")                    # the first unanswered item
