@@ -96,3 +96,17 @@ def give_form(
     if not sink.is_finished():
         sink.finish(scores)
     return scores
+
+
+class TerminalRespondent:
+    """A person answering at the experimenter's terminal (surveys' terminal administration)."""
+
+    synthetic = False
+
+    def __init__(self, console: Any = None) -> None:
+        self.console = console
+
+    def fill(self, form: Any, items: list, sink: Any, experience: BlockExperience, seed: int) -> None:
+        from hitl_study.surveys.terminal import administer
+
+        administer(form, sink, seed=seed, console=self.console, items=items)
