@@ -74,6 +74,7 @@ class TaskScene:
         self.camera = Camera(self.world.client, camera)
         self._frame: Frame | None = None
         self._frame_tick = -1
+        self._built = False
         self.reset(seed)
 
     # ----------------------------------------------------------------- lifecycle
@@ -81,6 +82,9 @@ class TaskScene:
         """Home pose, gripper open, a fresh layout from ``seed`` (default: the current seed), clock 0."""
         if seed is not None:
             self.seed = seed
+        if self.world.ticks or self._built:
+            self.world.rebuild()  # forget contact caches: a reset replays exactly like a new scene
+        self._built = True
         self.world.robot.reset_home()
         self.task.build(self.world, self.seed, self.region)
         self.world.settle(0.5)

@@ -58,10 +58,27 @@ class World:
             )
         self.substeps = int(round(ratio))
         self.client = p.connect(p.GUI if self.gui else p.DIRECT)
+        self._populate()
+
+    def rebuild(self) -> None:
+        """Empty the simulation and build table and robot again (same client id).
+
+        A fresh simulation forgets contact caches, so a layout built after it evolves exactly like
+        the same layout in a new world (teleporting objects alone leaves warm-started contacts).
+        Task objects must be created again (:meth:`Task.build` does so).
+        """
+        p.resetSimulation(physicsClientId=self.client)
+        self.objects.clear()
+        self.prompts.clear()
+        self._com.clear()
+        self._populate()
+
+    def _populate(self) -> None:
         c = self.client
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(1.0 / self.physics_hz, physicsClientId=c)
-        p.setPhysicsEngineParameter(numSolverIterations=50, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=50, deterministicOverlappingPairs=1,
+                                    physicsClientId=c)
         half = [s / 2 for s in TABLE_SIZE]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.62, 0.5, 0.38, 1],

@@ -192,7 +192,7 @@ class Task(ABC):
         """
         if region not in REGIONS:
             raise ValueError(f"region {region!r} must be one of {sorted(REGIONS)}")
-        if self.world is None:
+        if self.world is not world or any(n not in world.objects for n in self.object_names()):
             self.world = world
             for obj_name, body in self._create(world.client).items():
                 world.add_object(obj_name, body)
