@@ -53,15 +53,19 @@ def _markers(posthoc: list[dict], spec: AnalysisSpec) -> pd.DataFrame:
 
 
 def _brackets(ax, markers: pd.DataFrame, x_of: dict, top: float, step: float) -> None:
-    level = 0
+    """Draw a bracket with stars per significant comparison, stacked per row above ``top``."""
+    levels: dict = {}
     for m in markers[markers["marker"] != ""].itertuples():
         if (m.row, m.focal) not in x_of or (m.row, m.baseline) not in x_of:
             continue
         x1, x2 = sorted((x_of[(m.row, m.focal)], x_of[(m.row, m.baseline)]))
-        y = top + step * (1 + level % 2)
+        levels[m.row] = levels.get(m.row, 0) + 1
+        y = top + step * 1.6 * levels[m.row]
         ax.plot([x1, x1, x2, x2], [y - step * 0.3, y, y, y - step * 0.3], color="black", lw=0.8)
-        ax.text((x1 + x2) / 2, y, m.marker, ha="center", va="bottom", fontsize=9)
-        level += 1
+        ax.text((x1 + x2) / 2, y - step * 0.1, m.marker, ha="center", va="bottom", fontsize=9)
+    if levels:
+        low, _ = ax.get_ylim()
+        ax.set_ylim(low, top + step * (1.6 * max(levels.values()) + 1.2))
 
 
 def _grouped_positions(tasks: list[str], methods: list[str]) -> dict:
@@ -161,8 +165,9 @@ def radar(cells: pd.DataFrame, wilcoxon: list[dict], tasks: list[str], methods: 
     items = [i for i in likert.items if i in set(cells[C.ITEM])]
     angles = np.linspace(0, 2 * np.pi, len(items), endpoint=False)
     better = {(e["row"], e["item"]) for e in wilcoxon if e["significant"]}
-    fig, axes = plt.subplots(1, len(tasks), figsize=(3.3 * len(tasks) + 1.2, 3.6),
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.0 * len(tasks) + 1.2, 3.8),
                              subplot_kw={"projection": "polar"}, squeeze=False)
+    fig.subplots_adjust(wspace=0.55)
     rows = []
     for ax, task in zip(axes[0], tasks):
         for j, method in enumerate(methods):
