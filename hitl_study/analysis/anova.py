@@ -87,7 +87,7 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
         return result
     tables = {}
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
         for effsize in ("np2", "ng2"):
             tables[effsize] = pg.rm_anova(data=complete, dv=N.VALUE, within=within,
                                           subject=C.PARTICIPANT, detailed=True,
@@ -101,16 +101,17 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
             continue
         df1 = float(row["ddof1"] if "ddof1" in np2.columns else row["DF"])
         df2 = float(row["ddof2"]) if error_df is None else error_df
-        eps = _num(row.get("eps", 1.0))
-        eps = 1.0 if eps is None else min(eps, 1.0)
-        p_gg = row.get("p_GG_corr", row["p_unc"])
-        if pd.isna(p_gg):
-            p_gg = row["p_unc"]
+        eps = _num(row.get("eps"))  # None when undefined (zero variance)
+        eps = None if eps is None else min(eps, 1.0)
+        p_unc = _num(row.get("p_unc"))  # pingouin drops all-NaN columns (zero variance)
+        p_gg = _num(row.get("p_GG_corr"))
         result["effects"].append({
             N.EFFECT: _effect_name(row["Source"]),
-            "F": _num(row["F"]), "df1": df1, "df2": df2, "p": _num(row["p_unc"]),
-            "eps": eps, "p_gg": _num(p_gg), "df1_gg": df1 * eps, "df2_gg": df2 * eps,
-            "np2": _num(row["np2"]), "ng2": _num(ng2.loc[i, "ng2"]),
+            "F": _num(row.get("F")), "df1": df1, "df2": df2, "p": p_unc,
+            "eps": eps, "p_gg": p_unc if p_gg is None else p_gg,
+            "df1_gg": None if eps is None else df1 * eps,
+            "df2_gg": None if eps is None else df2 * eps,
+            "np2": _num(row.get("np2")), "ng2": _num(ng2.loc[i].get("ng2")),
             "mauchly_W": _num(row.get("W_spher")), "mauchly_p": _num(row.get("p_spher")),
             "sphericity": None if pd.isna(row.get("sphericity")) else bool(row.get("sphericity")),
         })
@@ -154,7 +155,7 @@ def paired_posthoc(
             if n >= 2:
                 diff = pairs["focal"] - pairs["baseline"]
                 with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)
+                    warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
                     res = stats.ttest_rel(pairs["focal"], pairs["baseline"])
                 sd = float(diff.std(ddof=1))
                 entry.update(mean_focal=float(pairs["focal"].mean()),

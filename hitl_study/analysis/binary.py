@@ -60,7 +60,7 @@ def cochran_q(trials: pd.DataFrame, column: str, methods: list[str], row: str, t
     long[N.BLOCK_ID] = long[BLOCK_KEYS].astype(str).agg("|".join, axis=1)
     long = long.melt(id_vars=[N.BLOCK_ID], value_vars=methods, var_name=C.METHOD, value_name=column)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
         res = pg.cochran(data=long, dv=column, within=C.METHOD, subject=N.BLOCK_ID)
     result.update(Q=_num(res["Q"].iloc[0]), df=int(res["dof"].iloc[0]), p=_num(res["p_unc"].iloc[0]))
     return result

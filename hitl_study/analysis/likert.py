@@ -51,7 +51,7 @@ def friedman(cells: pd.DataFrame, item: str, task: str, methods: list[str]) -> d
               "Q": None, "df": len(methods) - 1, "p": None, "W": None}
     if result["n"] >= 2 and len(methods) >= 2:
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
             res = pg.friedman(data=complete, dv=N.VALUE, within=C.METHOD, subject=C.PARTICIPANT)
         result.update(Q=_num(res["Q"].iloc[0]), df=int(res["ddof1"].iloc[0]),
                       p=_num(res["p_unc"].iloc[0]), W=_num(res["W"].iloc[0]))

@@ -138,7 +138,8 @@ def _provenance_rows(prov: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def write_outputs(stats, spec: AnalysisSpec, out: Path, tick: Callable[[], None] = lambda: None) -> list[Path]:
+def write_outputs(stats, spec: AnalysisSpec, out: Path,
+                  tick: Callable[[], None] = lambda: None) -> list[Path]:
     """Write results.json, results.md, the table files, figures and report.html into ``out``."""
     results = stats.results
     (out / N.RESULTS_JSON).write_text(json.dumps(results, indent=2, ensure_ascii=False,

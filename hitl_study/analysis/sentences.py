@@ -75,9 +75,9 @@ def results_markdown(results: dict, spec: AnalysisSpec) -> str:
     if results[N.SKIPPED] or results["notes"]:
         out.append("")
     for heading, lines in anova_sentences(results, spec):
-        out += [f"## {heading}", "", "Two-way repeated-measures ANOVA on per-participant cell means "
-                "(Greenhouse-Geisser corrected where a factor has more than two levels); paired t "
-                "post-hoc tests.", ""]
+        out += [f"## {heading}", "", "Repeated-measures ANOVA, method × task (method alone with "
+                "one task), on per-participant cell means (Greenhouse-Geisser corrected where a "
+                "factor has more than two levels); paired t post-hoc tests.", ""]
         out += [f"- {line}" for line in lines] + [""]
     if results["cochran"]:
         out += ["## Success", ""] + [f"- {line}" for line in success_sentences(results, spec)] + [""]

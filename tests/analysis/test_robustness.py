@@ -110,3 +110,30 @@ def test_marks_are_direction_aware(example_export):
     entry = next(e for e in flipped.results["posthoc"]["completion_time"]
                  if e["row"] == "Overall" and e["baseline"] == "hitl_d")
     assert entry["mean_diff"] > 0 and entry["better"] and entry["significant"]
+
+
+def test_degenerate_data_reports_na(tmp_path):
+    """One task, constant success and mode switches, identical Likert answers, TLX once per method:
+    every test that is undefined says n/a instead of failing, and the rest still runs."""
+    from hitl_study.analysis.example import make_example_study
+    from hitl_study.analysis.io import StudyTables
+    from hitl_study.analysis.pipeline import analyze
+
+    t = make_example_study(5, seed=2, tasks=("unstack",), n_trials=2)
+    t["trials"][C.SUCCESS] = 1
+    t["trials"][C.MODE_SWITCHES] = 0
+    scores = t["scores"]
+    scores.loc[scores[C.FORM] == "nasa_tlx", C.TASK] = C.ALL_TASKS
+    scores = scores.drop_duplicates([C.PARTICIPANT, C.METHOD, C.TASK, C.FORM, C.SCALE])
+    scores.loc[scores[C.FORM] == "likert_teleop", C.SCORE] = 4
+    results = analyze(StudyTables(t["trials"], scores), AnalysisSpec(), tmp_path).results
+    assert [e["effect"] for e in results["anova"]["completion_time"]["effects"]] == ["method"]
+    switches = results["anova"]["mode_switches"]["effects"][0]
+    assert switches["F"] is None and switches["p"] is None
+    assert results["cochran"][0]["Q"] is None
+    assert {w["note"] for w in results["wilcoxon"]} == {"all paired differences are zero: no test"}
+    tlx = results["anova"]["nasa_tlx"]
+    assert tlx["factors"]["task"] == [C.ALL_TASKS] and tlx["effects"][0]["F"] > 0
+    text = (tmp_path / "results.md").read_text(encoding="utf-8")
+    assert "F(2, 8) = n/a, p = n/a" in text and "Q(2) = n/a, p = n/a" in text
+    assert (tmp_path / "report.html").exists()
