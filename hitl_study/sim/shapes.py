@@ -79,8 +79,10 @@ def compound(client: int, parts: list[Part], mass: float, rgba, friction: float 
     )
     body = p.createMultiBody(mass, col, vis, [0, 0, 0], baseInertialFramePosition=list(inertial_offset),
                              physicsClientId=client)
+    # resting objects sleep (no solver work) until something touches them: most of the speed
     p.changeDynamics(body, -1, lateralFriction=friction, spinningFriction=0.001,
-                     rollingFriction=0.0001, physicsClientId=client)
+                     rollingFriction=0.0001, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING,
+                     physicsClientId=client)
     return body
 
 
@@ -101,12 +103,16 @@ def hollow_cylinder(client: int, outer_radius: float, inner_radius: float, heigh
     thickness = outer_radius - inner_radius
     mid = (outer_radius + inner_radius) / 2
     half_width = mid * np.tan(np.pi / segments) * 1.08  # slight overlap closes the wall
-    parts = [Part("cylinder", (outer_radius, base), (0.0, 0.0, base / 2))]
+    # only the floor touches the table (a box: box-box contacts are cheap, cylinder-box are not);
+    # the walls stand on it
+    floor = outer_radius * 0.72
+    parts = [Part("box", (floor, floor, base / 2), (0.0, 0.0, base / 2))]
+    wall_h = height - base
     for k in range(segments):
         a = 2 * np.pi * k / segments
         quat = tuple(p.getQuaternionFromEuler([0, 0, a]))
-        parts.append(Part("box", (thickness / 2, half_width, height / 2),
-                          (mid * np.cos(a), mid * np.sin(a), height / 2), quat))
+        parts.append(Part("box", (thickness / 2, half_width, wall_h / 2),
+                          (mid * np.cos(a), mid * np.sin(a), base + wall_h / 2), quat))
     return compound(client, parts, mass, rgba, inertial_offset=(0.0, 0.0, height * 0.35))
 
 
@@ -128,9 +134,10 @@ def sorter_box(client: int, size: float, height: float, wall: float, hole_length
     a, b = hole_length / 2, hole_width / 2
     lid_z = height - wall / 2
     parts = [Part("box", (h, h, wall / 2), (0.0, 0.0, wall / 2))]  # floor
-    for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):  # walls
-        half = (wall / 2, h, height / 2) if sx else (h, wall / 2, height / 2)
-        parts.append(Part("box", half, (sx * (h - wall / 2), sy * (h - wall / 2), height / 2)))
+    wall_h = height - 2 * wall  # walls stand on the floor, under the lid: one table contact
+    for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        half = (wall / 2, h, wall_h / 2) if sx else (h, wall / 2, wall_h / 2)
+        parts.append(Part("box", half, (sx * (h - wall / 2), sy * (h - wall / 2), wall + wall_h / 2)))
     corner = (h - b) / 2
     for sx in (1, -1):
         for sy in (1, -1):

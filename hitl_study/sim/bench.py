@@ -1,0 +1,93 @@
+"""Speed figures of the simulation: control ticks per second, with and without the camera, and FPS."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from rich.progress import Progress
+
+from hitl_study.perception import farthest_point_sample, farthest_point_sample_numpy
+from hitl_study.sim.camera import CameraConfig
+from hitl_study.sim.scene import TaskScene
+from hitl_study.sim.state import TwistCommand
+
+
+def _wiggle(k: int) -> TwistCommand:
+    # a slowly varying twist so the IK and contacts do real work
+    s, c = np.sin(k / 20.0), np.cos(k / 25.0)
+    return TwistCommand(linear=np.array([0.03 * s, 0.03 * c, 0.02 * s]),
+                        angular=np.array([0.1 * c, 0.1 * s, 0.2 * c]))
+
+
+def control_rate(ticks: int, camera: CameraConfig | None = None, camera_hz: float = 0.0,
+                 task: str = "unstack") -> dict:
+    """Control ticks per second of one scene, optionally rendering a point cloud at ``camera_hz``.
+
+    Returns
+    -------
+    dict
+        ticks, wall_s, ticks_per_s, real_time_factor (simulated s per wall s), and with a camera
+        width, height, camera_hz, mean_points.
+    """
+    with TaskScene(task, seed=0, camera=camera) as scene:
+        every = int(round(scene.world.control_hz / camera_hz)) if camera_hz else 0
+        points = []
+        start = time.perf_counter()
+        for k in range(ticks):
+            scene.step(_wiggle(k))
+            if every and k % every == 0:
+                points.append(len(scene.point_cloud()))
+        wall = time.perf_counter() - start
+        out = {"ticks": ticks, "wall_s": round(wall, 4), "ticks_per_s": round(ticks / wall, 1),
+               "real_time_factor": round(ticks / scene.world.control_hz / wall, 2)}
+        if camera is not None:
+            out.update(width=camera.width, height=camera.height, camera_hz=camera_hz,
+                       mean_points=int(np.mean(points)) if points else 0)
+        return out
+
+
+def fps_compare(n_points: int = 50_000, n_samples: int = 1024, repeats: int = 3) -> dict:
+    """fpsample (bucket KD-line) against the NumPy reference on the same random cloud.
+
+    Returns
+    -------
+    dict
+        n_points, n_samples, fpsample_ms (best of ``repeats``), numpy_ms (one run), speedup.
+    """
+    pts = np.random.default_rng(0).uniform(0, 0.5, size=(n_points, 3))
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        farthest_point_sample(pts, n_samples)
+        best = min(best, time.perf_counter() - t)
+    t = time.perf_counter()
+    farthest_point_sample_numpy(pts, n_samples)
+    ref = time.perf_counter() - t
+    return {"n_points": n_points, "n_samples": n_samples, "fpsample_ms": round(best * 1e3, 2),
+            "numpy_ms": round(ref * 1e3, 1), "speedup": round(ref / best, 1)}
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """All simulation figures (goals: >= 50x real time headless, >= 3x with a 10 Hz point cloud).
+
+    Returns
+    -------
+    dict
+        headless, camera_320x240_10hz, camera_160x120_10hz (see :func:`control_rate`) and
+        fps_50k_to_1024 (see :func:`fps_compare`), plus goals.
+    """
+    ticks = 150 if quick else 900
+    cam_ticks = 60 if quick else 300
+    results: dict = {"goals": {"headless_real_time_factor": 50, "camera_real_time_factor": 3}}
+    with Progress(transient=True) as progress:
+        job = progress.add_task("sim bench", total=4)
+        results["headless"] = control_rate(ticks)
+        progress.advance(job)
+        for w, h in ((320, 240), (160, 120)):
+            results[f"camera_{w}x{h}_10hz"] = control_rate(
+                cam_ticks, CameraConfig(width=w, height=h), camera_hz=10.0)
+            progress.advance(job)
+        results["fps_50k_to_1024"] = fps_compare(repeats=1 if quick else 3)
+        progress.advance(job)
+    return results

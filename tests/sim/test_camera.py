@@ -1,0 +1,105 @@
+import numpy as np
+import pytest
+
+from hitl_study.errors import UserInputError
+from hitl_study.sim import shapes
+from hitl_study.sim.camera import Camera, CameraConfig
+from hitl_study.sim.scene import TaskScene
+from hitl_study.sim.state import TwistCommand
+from hitl_study.sim.tasks import unstack as us
+
+BOX = (0.10, 0.06, 0.04)
+TOP = CameraConfig(width=320, height=240, eye=(0.5, 0.3, 1.0), target=(0.5, 0.3, 0.0), up=(1, 0, 0))
+
+
+def box_cloud(world, config):
+    body = shapes.box(world.client, BOX, 0.0, (0.2, 0.8, 0.2, 1))
+    world.add_object("test box", body)
+    world.set_object_pose("test box", [0.5, 0.3, BOX[2] / 2])
+    cam = Camera(world.client, config)
+    cloud = cam.point_cloud(cam.render())
+    return cloud.select(cloud.body == body), cam
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.002])
+def test_box_of_known_size_gives_that_extent(world, noise):
+    config = CameraConfig(**{**TOP.__dict__, "depth_noise_per_m2": noise})
+    pts, _ = box_cloud(world, config)
+    xyz = pts.xyz
+    assert len(xyz) > 500
+    extent = xyz.max(axis=0) - xyz.min(axis=0)
+    pixel = 1.0 / config.focal[0]  # metres per pixel at 1 m
+    assert extent[0] == pytest.approx(BOX[0], abs=3 * pixel)
+    assert extent[1] == pytest.approx(BOX[1], abs=3 * pixel)
+    assert np.median(xyz[:, 2]) == pytest.approx(BOX[2], abs=0.002 + 3 * noise)
+
+
+def test_oblique_view_points_lie_on_the_box(world):
+    pts, cam = box_cloud(world, CameraConfig(eye=(1.0, -0.1, 0.6), target=(0.5, 0.3, 0.0)))
+    lo = np.array([0.5 - BOX[0] / 2, 0.3 - BOX[1] / 2, 0.0]) - 0.004
+    hi = np.array([0.5 + BOX[0] / 2, 0.3 + BOX[1] / 2, BOX[2]]) + 0.004
+    assert len(pts) > 200
+    assert np.all((pts.xyz >= lo) & (pts.xyz <= hi))
+    # the camera-frame cloud is the same points in the camera's axes
+    cam_cloud = cam.point_cloud(cam.render(), in_base=False)
+    back = cam_cloud.xyz @ cam.rotation.T + cam.position
+    assert np.allclose(back, cam.point_cloud(cam.render()).xyz, atol=1e-9)
+
+
+def test_segmentation_by_prompt_returns_only_that_object():
+    with TaskScene("unstack", seed=1) as scene:
+        w = scene.world
+        for cube in us.CUBES:
+            pts = scene.segment(cube)
+            centre = w.object_pose(cube)[0]
+            assert len(pts) > 50
+            # all within the cube's circumscribed sphere (+ a pixel)
+            assert np.linalg.norm(pts - centre, axis=1).max() < np.sqrt(3) * us.CUBE / 2 + 0.006
+        sets = [set(map(tuple, scene.segment(c).round(6))) for c in (*us.CUBES, "plate", "gripper")]
+        for i in range(len(sets)):
+            for j in range(i):
+                assert not sets[i] & sets[j]
+        with pytest.raises(UserInputError):
+            scene.segment("unicorn")
+
+
+def test_robot_part_centroids_sit_on_the_tool_axis():
+    with TaskScene("screwdriver", seed=1) as scene:
+        r = scene.world.robot
+        c = scene.centroids(["gripper", "forearm marker"])
+        tcp = r.ee_pose()[0]
+        marker = r.link_position(r.marker_link)
+        assert np.linalg.norm(c["gripper"] - tcp) < 0.08
+        assert np.linalg.norm(c["forearm marker"] - marker) < 0.06
+        # the marker lies behind the gripper along the pointing direction
+        axis = (tcp - marker) / np.linalg.norm(tcp - marker)
+        assert np.dot(c["gripper"] - c["forearm marker"], axis) > 0.03
+
+
+def test_camera_renders_only_when_asked():
+    with TaskScene("shape_match", seed=0) as scene:
+        for _ in range(10):
+            scene.step(TwistCommand.zero())
+        assert scene.camera.renders == 0
+        scene.point_cloud()
+        scene.segment("cross")
+        assert scene.camera.renders == 1  # one render per tick, shared
+        scene.step(TwistCommand.zero())
+        scene.segment("cross")
+        assert scene.camera.renders == 2
+
+
+def test_crop_on_the_scene_cloud():
+    with TaskScene("unstack", seed=0) as scene:
+        lo, hi = (0.3, -0.3, 0.005), (0.7, 0.3, 0.3)
+        cloud = scene.point_cloud(crop=(lo, hi))
+        assert len(cloud) > 100
+        assert np.all((cloud.xyz >= lo) & (cloud.xyz <= hi))
+        assert cloud.rgb.shape == cloud.xyz.shape and cloud.rgb.max() <= 1.0
+
+
+def test_bad_camera_config_is_refused():
+    with pytest.raises(ValueError):
+        CameraConfig(width=4)
+    with pytest.raises(ValueError):
+        CameraConfig(near=2.0, far=1.0)
