@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zlib
 from pathlib import Path
 
 import typer
@@ -84,7 +85,9 @@ def run(
     loaded = load_protocol(protocol)
     console = Console(stderr=True)
     with Store(data) as store:
-        apparatus = StandInApparatus(loaded.protocol.control_hz, tick_sleep_s=tick_sleep_s)
+        apparatus = StandInApparatus(loaded.protocol.control_hz,
+                                     participant_seed=zlib.crc32(participant.encode()),
+                                     tick_sleep_s=tick_sleep_s)
         summary = run_session(
             loaded, store, participant, apparatus, StandInRespondent(), resume=resume,
             synthetic=True, skip_familiarization=skip_familiarization,
