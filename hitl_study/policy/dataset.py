@@ -1,0 +1,340 @@
+"""The demonstration dataset: a zarr v3 group of per-step arrays with episode ends and provenance.
+
+Layout (documented for recorders in ``docs/policy.md``)::
+
+    demos.zarr/
+      zarr.json                 attrs: format, format_version, provenance, prompts, task_objects,
+                                       point_label_prompts, camera_to_base
+      data/point_cloud          (T, N, 6) float32  xyz (m) + rgb (0..1), camera frame; NaN rows = no point
+      data/point_labels         (T, N)    int16    optional: segmentation label per point (0 = none)
+      data/ee_position          (T, 3)    float32  end-effector position, base frame, m
+      data/ee_quaternion        (T, 4)    float32  end-effector orientation, base frame, (x, y, z, w)
+      data/gripper              (T,)      float32  opening, 0 closed .. 1 open
+      data/joint_positions      (T, 7)    float32  rad
+      data/centroids/<prompt>   (T, 3)    float32  segmented centroid per prompt, camera frame; NaN = unseen
+      meta/episode_ends         (E,)      int64    cumulative: episode e is steps [ends[e-1], ends[e])
+
+The layout follows Diffusion Policy's ``ReplayBuffer`` (``data/`` + ``meta/episode_ends``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import zarr
+
+from hitl_study import __version__
+from hitl_study.errors import UserInputError
+from hitl_study.policy import keys as K
+
+FORMAT_NAME = "hitl_study.demonstrations"
+FORMAT_VERSION = 1
+_PROMPT_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
+_STEP_ARRAYS = {  # name -> (per-step shape given N, dtype)
+    K.EE_POSITION: ((3,), "float32"),
+    K.EE_QUATERNION: ((4,), "float32"),
+    K.GRIPPER: ((), "float32"),
+    K.JOINT_POSITIONS: ((7,), "float32"),
+}
+
+
+@dataclass
+class DemonstrationEpisode:
+    """One episode's per-step arrays (T steps), as the recorder hands them to the writer.
+
+    Attributes
+    ----------
+    point_cloud : ndarray, (T, N, 6)
+        xyz (m) + rgb (0..1) in the camera frame; rows with NaN xyz are padding.
+    ee_position : ndarray, (T, 3)
+        Base frame, m.
+    ee_quaternion : ndarray, (T, 4)
+        Base frame, scalar last (x, y, z, w).
+    gripper : ndarray, (T,)
+        Opening 0 (closed) .. 1 (open).
+    joint_positions : ndarray, (T, 7)
+        rad.
+    centroids : dict of str -> ndarray (T, 3)
+        Segmented centroid per prompt, camera frame (NaN when the prompt was not seen).
+    point_labels : ndarray, (T, N) int, optional
+        Segmentation label of each point row (see the ``point_label_prompts`` attribute).
+    """
+
+    point_cloud: np.ndarray
+    ee_position: np.ndarray
+    ee_quaternion: np.ndarray
+    gripper: np.ndarray
+    joint_positions: np.ndarray
+    centroids: dict[str, np.ndarray] = field(default_factory=dict)
+    point_labels: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return int(np.shape(self.ee_position)[0])
+
+    def validate(self, index: int = 0) -> None:
+        """Raise ``UserInputError`` naming the array whose shape does not fit T steps."""
+        t = len(self)
+        cloud = np.shape(self.point_cloud)
+        if len(cloud) != 3 or cloud[0] != t or cloud[2] != 6:
+            raise UserInputError(f"episode {index}: point_cloud must be ({t}, N, 6), got {cloud}")
+        for name, (shape, _) in _STEP_ARRAYS.items():
+            got = np.shape(getattr(self, name))
+            if got != (t, *shape):
+                raise UserInputError(f"episode {index}: {name} must be {(t, *shape)}, got {got}")
+        for prompt, array in self.centroids.items():
+            if np.shape(array) != (t, 3):
+                raise UserInputError(f"episode {index}: centroids[{prompt!r}] must be ({t}, 3)")
+        if self.point_labels is not None and np.shape(self.point_labels) != cloud[:2]:
+            raise UserInputError(f"episode {index}: point_labels must be {cloud[:2]}")
+
+
+def _check_prompt(prompt: str) -> str:
+    if not isinstance(prompt, str) or not _PROMPT_RE.match(prompt):
+        raise UserInputError(f"prompt name {prompt!r} must use letters, digits, '_', '-', '.' only")
+    return prompt
+
+
+def write_demonstrations(
+    path: str | Path,
+    episodes: Iterable[DemonstrationEpisode],
+    provenance: dict,
+    *,
+    task_objects: tuple[str, ...] = (),
+    point_label_prompts: dict[int, str] | None = None,
+    camera_to_base: np.ndarray | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write episodes (streamed one at a time) as a demonstration zarr group.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.zarr`` directory to create.
+    episodes : iterable of DemonstrationEpisode
+        All with the same N and the same centroid prompts; may be a generator.
+    provenance : dict
+        JSON-able recording facts: at least ``task``, ``seed`` and ``source`` (e.g. ``"scripted"``,
+        ``"gamepad"``, ``"synthetic"``); ``package_version`` and ``created_at`` are added.
+    task_objects : tuple of str
+        Which prompts are task objects (HITL-HGD's state), in order.
+    point_label_prompts : dict int -> str, optional
+        Meaning of the ``point_labels`` values (0 is reserved for "no label").
+    camera_to_base : ndarray (4, 4), optional
+        Homogeneous camera pose in the base frame; identity when the points are already in base.
+    overwrite : bool
+        Replace an existing dataset.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    missing = [k for k in ("task", "seed", "source") if k not in provenance]
+    if missing:
+        raise UserInputError(f"provenance lacks {missing}", key="provenance")
+    if path.exists() and not overwrite:
+        raise UserInputError("already exists (pass overwrite=True to replace it)", path=path)
+    pose = np.eye(4) if camera_to_base is None else np.asarray(camera_to_base, dtype=float)
+    if pose.shape != (4, 4):
+        raise UserInputError("camera_to_base must be a 4x4 matrix")
+    root = zarr.open_group(str(path), mode="w")
+    ends: list[int] = []
+    arrays: dict[str, zarr.Array] = {}
+    prompts: tuple[str, ...] | None = None
+    for index, episode in enumerate(episodes):
+        episode.validate(index)
+        names = tuple(_check_prompt(p) for p in episode.centroids)
+        if prompts is None:
+            prompts = names
+            arrays = _create_arrays(root, episode, prompts)
+        elif set(names) != set(prompts):
+            raise UserInputError(f"episode {index}: centroid prompts {sorted(names)} differ from {sorted(prompts)}")
+        elif (episode.point_labels is None) != (K.POINT_LABELS not in arrays):
+            raise UserInputError(f"episode {index}: point_labels given for some episodes only")
+        n = arrays[K.POINT_CLOUD].shape[1]
+        if episode.point_cloud.shape[1] != n:
+            raise UserInputError(f"episode {index}: {episode.point_cloud.shape[1]} points per step, expected {n}")
+        for name, array in arrays.items():
+            if name.startswith(K.CENTROIDS + "/"):
+                value = episode.centroids[name.split("/", 1)[1]]
+            else:
+                value = getattr(episode, name)
+            array.append(np.asarray(value, dtype=array.dtype))
+        ends.append((ends[-1] if ends else 0) + len(episode))
+    if prompts is None:
+        raise UserInputError("no episodes to write")
+    missing_objects = [o for o in task_objects if o not in prompts]
+    if missing_objects:
+        raise UserInputError(f"task objects {missing_objects} have no centroids")
+    root.create_array(f"{K.META_GROUP}/{K.EPISODE_ENDS}", data=np.asarray(ends, dtype=np.int64))
+    root.attrs.update({
+        K.ATTR_FORMAT: FORMAT_NAME,
+        K.ATTR_FORMAT_VERSION: FORMAT_VERSION,
+        K.ATTR_PROVENANCE: {**provenance, "package_version": __version__,
+                            "created_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")},
+        K.ATTR_PROMPTS: list(prompts),
+        K.ATTR_TASK_OBJECTS: list(task_objects),
+        K.ATTR_POINT_LABEL_PROMPTS: {str(k): v for k, v in (point_label_prompts or {}).items()},
+        K.ATTR_CAMERA_TO_BASE: pose.tolist(),
+    })
+    return path
+
+
+def _create_arrays(root: zarr.Group, episode: DemonstrationEpisode, prompts) -> dict[str, zarr.Array]:
+    n = episode.point_cloud.shape[1]
+    data = f"{K.DATA_GROUP}/"
+    arrays = {K.POINT_CLOUD: root.create_array(data + K.POINT_CLOUD, shape=(0, n, 6), chunks=(1, n, 6),
+                                               dtype="float32")}
+    if episode.point_labels is not None:
+        arrays[K.POINT_LABELS] = root.create_array(data + K.POINT_LABELS, shape=(0, n), chunks=(1, n),
+                                                   dtype="int16")
+    for name, (shape, dtype) in _STEP_ARRAYS.items():
+        arrays[name] = root.create_array(data + name, shape=(0, *shape), chunks=(1024, *shape), dtype=dtype)
+    for prompt in prompts:
+        key = f"{K.CENTROIDS}/{prompt}"
+        arrays[key] = root.create_array(data + key, shape=(0, 3), chunks=(1024, 3), dtype="float32")
+    return arrays
+
+
+@dataclass
+class Demonstrations:
+    """A demonstration dataset opened for reading (arrays stay on disk until indexed).
+
+    Attributes
+    ----------
+    path : Path
+    root : zarr.Group
+    episode_ends : ndarray (E,) int64
+    attrs : dict
+        The group attributes (provenance, prompts, task_objects, point_label_prompts, camera_to_base).
+    """
+
+    path: Path
+    root: zarr.Group
+    episode_ends: np.ndarray
+    attrs: dict
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.episode_ends[-1]) if len(self.episode_ends) else 0
+
+    @property
+    def n_episodes(self) -> int:
+        return len(self.episode_ends)
+
+    @property
+    def prompts(self) -> list[str]:
+        return list(self.attrs.get(K.ATTR_PROMPTS, []))
+
+    @property
+    def task_objects(self) -> list[str]:
+        return list(self.attrs.get(K.ATTR_TASK_OBJECTS, []))
+
+    @property
+    def camera_to_base(self) -> np.ndarray:
+        return np.asarray(self.attrs.get(K.ATTR_CAMERA_TO_BASE, np.eye(4).tolist()), dtype=float)
+
+    @property
+    def point_label_prompts(self) -> dict[int, str]:
+        return {int(k): v for k, v in self.attrs.get(K.ATTR_POINT_LABEL_PROMPTS, {}).items()}
+
+    def array(self, name: str) -> zarr.Array:
+        """A ``data/`` array by name (``"centroids/gripper"`` for a centroid)."""
+        try:
+            return self.root[f"{K.DATA_GROUP}/{name}"]
+        except KeyError:
+            raise UserInputError(f"has no array data/{name}", path=self.path) from None
+
+    def has(self, name: str) -> bool:
+        return f"{K.DATA_GROUP}/{name}" in self.root
+
+    def episode_slice(self, episode: int) -> slice:
+        """Steps of ``episode`` as a slice of the step axis."""
+        start = 0 if episode == 0 else int(self.episode_ends[episode - 1])
+        return slice(start, int(self.episode_ends[episode]))
+
+    def steps(self, indices: np.ndarray) -> dict:
+        """Per-step arrays at ``indices`` (sorted global step numbers).
+
+        Returns
+        -------
+        dict
+            ``point_cloud``, ``ee_position``, ``ee_quaternion``, ``gripper``, ``joint_positions``,
+            ``centroids`` (prompt -> (k, 3)) and, when recorded, ``point_labels``.
+        """
+        idx = np.asarray(indices, dtype=np.int64)
+        out = {name: np.asarray(self.array(name)[idx]) for name in (K.POINT_CLOUD, *_STEP_ARRAYS)}
+        out[K.CENTROIDS] = {p: np.asarray(self.array(f"{K.CENTROIDS}/{p}")[idx]) for p in self.prompts}
+        if self.has(K.POINT_LABELS):
+            out[K.POINT_LABELS] = np.asarray(self.array(K.POINT_LABELS)[idx])
+        return out
+
+    def content_hash(self) -> str:
+        """SHA-256 over every file of the store (names and bytes): the checkpoint's demos hash."""
+        digest = hashlib.sha256()
+        for file in sorted(p for p in self.path.rglob("*") if p.is_file()):
+            digest.update(str(file.relative_to(self.path)).encode())
+            digest.update(file.read_bytes())
+        return digest.hexdigest()
+
+
+def load_demonstrations(path: str | Path) -> Demonstrations:
+    """Open a demonstration dataset written by :func:`write_demonstrations`.
+
+    Raises
+    ------
+    UserInputError
+        Not a directory, not a zarr group, not this format, or a newer format version.
+    """
+    path = Path(path)
+    if not path.is_dir():
+        raise UserInputError("no such demonstration directory", path=path)
+    try:
+        root = zarr.open_group(str(path), mode="r")
+    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        raise UserInputError("not a zarr group (expected a demonstration dataset)", path=path) from None
+    attrs = dict(root.attrs)
+    if attrs.get(K.ATTR_FORMAT) != FORMAT_NAME:
+        raise UserInputError(f"not a demonstration dataset (format {attrs.get(K.ATTR_FORMAT)!r})", path=path)
+    if int(attrs.get(K.ATTR_FORMAT_VERSION, 0)) > FORMAT_VERSION:
+        raise UserInputError(f"format version {attrs[K.ATTR_FORMAT_VERSION]} is newer than {FORMAT_VERSION}",
+                             path=path)
+    ends = np.asarray(root[f"{K.META_GROUP}/{K.EPISODE_ENDS}"][:], dtype=np.int64)
+    return Demonstrations(path=path, root=root, episode_ends=ends, attrs=attrs)
+
+
+def subsample_indices(episode_ends: np.ndarray, per_episode: int,
+                      episodes: Iterable[int] | None = None) -> np.ndarray:
+    """Evenly spaced global step indices, ``per_episode`` from each episode (all of a shorter one).
+
+    Parameters
+    ----------
+    episode_ends : ndarray (E,)
+        Cumulative ends, as stored.
+    per_episode : int
+        256 for HITL-D, 1024 for HITL-HGD (the thesis).
+    episodes : iterable of int, optional
+        Which episodes (default all).
+
+    Returns
+    -------
+    ndarray (K,) int64
+        Sorted; the first and last step of each episode are always included.
+    """
+    ends = np.asarray(episode_ends, dtype=np.int64)
+    chosen = range(len(ends)) if episodes is None else episodes
+    out = []
+    for e in chosen:
+        start = 0 if e == 0 else int(ends[e - 1])
+        length = int(ends[e]) - start
+        if length <= per_episode:
+            out.append(np.arange(start, start + length))
+        else:
+            out.append(start + np.unique(np.round(np.linspace(0, length - 1, per_episode)).astype(np.int64)))
+    return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
