@@ -37,6 +37,7 @@ COMMAND_MODULES = (
     "hitl_study.commands.control",
     "hitl_study.commands.policy",
     "hitl_study.commands.bench",
+    "hitl_study.commands.simulate",
 )
 
 for _module in COMMAND_MODULES:

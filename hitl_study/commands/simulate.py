@@ -1,0 +1,59 @@
+"""Simulated participants: ``simulate`` (whole sessions) and ``validate-participants``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from hitl_study.cli import app
+
+
+@app.command("simulate")
+def simulate(
+    protocol: Path = typer.Argument(..., help="Protocol YAML file."),
+    participants: int = typer.Option(..., "--participants", min=1, help="Number of simulated participants (S01 ..)."),
+    data: Path = typer.Option(..., "--data", help="Study data directory (created when missing)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the participants' draws."),
+    jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
+) -> None:
+    """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
+    from hitl_study.operators.simulation import simulate_study
+    from hitl_study.study.protocol import load_protocol
+
+    load_protocol(protocol)  # bad input fails here, before any worker starts
+    sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
+    console = Console(stderr=True)
+    for s in sessions:
+        extra = " (resumed)" if s.resumed else ""
+        console.print(f"{s.participant}: {s.status}{extra}, {s.trials_run} trials, {s.seconds:.1f} s")
+    if any(s.status == "interrupted" for s in sessions):
+        raise typer.Exit(3)
+
+
+@app.command("validate-participants")
+def validate_participants(
+    seeds: int = typer.Option(20, "--seeds", min=1, help="Participants (seeds) per task x method."),
+    tasks: str = typer.Option("unstack,screwdriver,shape_match", "--tasks", help="Comma-separated tasks."),
+    methods: str = typer.Option("cartesian,point_and_go", "--methods", help="Comma-separated controllers."),
+    timeout_s: float = typer.Option(180.0, "--timeout", help="Trial timeout, s."),
+    jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
+    out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
+) -> None:
+    """Success rate, time and mode switches of simulated participants per task x method."""
+    from hitl_study.operators.validate import summarize, validate
+
+    rows = validate(range(seeds), tasks.split(","), methods.split(","), timeout_s=timeout_s,
+                    jobs=jobs)
+    if out is not None:
+        out.write_text(json.dumps(rows, indent=1))
+    table = Table(title=f"simulated participants, {seeds} seeds, timeout {timeout_s:g} s")
+    for col in ("task", "method", "success_rate", "mean_time_s", "mean_switches", "mean_resets"):
+        table.add_column(col)
+    for r in summarize(rows):
+        table.add_row(r["task"], r["method"], f"{r['success_rate']:.0%}", f"{r['mean_time_s']:.1f}",
+                      f"{r['mean_switches']:.1f}", f"{r['mean_resets']:.2f}")
+    Console().print(table)

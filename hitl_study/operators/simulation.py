@@ -1,0 +1,172 @@
+"""Whole sessions with simulated participants, in parallel processes, into a study's store.
+
+Each worker process opens its own :class:`~hitl_study.study.store.Store` on the same data
+directory (SQLite WAL lets them write side by side); sessions are flagged synthetic and live in the
+same store as real ones. Completed participants are skipped and interrupted ones resumed, so
+running the same command again after a crash finishes the study without redoing a finished trial.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+LOCK_RETRIES = 5
+
+
+@dataclass(frozen=True)
+class SimulatedSession:
+    """What one simulated participant's run did.
+
+    Attributes
+    ----------
+    participant : str
+    status : str
+        ``completed``, ``skipped`` (completed before) or ``interrupted``.
+    resumed : bool
+    trials_run : int
+    seconds : float
+        Wall-clock time of the run.
+    """
+
+    participant: str
+    status: str
+    resumed: bool
+    trials_run: int
+    seconds: float
+
+
+def participant_ids(n: int) -> list[str]:
+    """``S01`` .. ``Snn`` (three digits from 100 participants on)."""
+    width = max(2, len(str(n)))
+    return [f"S{k:0{width}d}" for k in range(1, n + 1)]
+
+
+def simulate_participant(protocol_path: str | Path, data_dir: str | Path, participant: str,
+                         seed: int = 0, queue: Any = None) -> SimulatedSession:
+    """Run (or resume, or skip) one simulated participant's session.
+
+    Parameters
+    ----------
+    protocol_path, data_dir : str or Path
+    participant : str
+        Pseudonymous id (``S01``).
+    seed : int
+        Seeds the participant's draw together with the id (the same draw for every method).
+    queue : queue-like, optional
+        Receives ``(participant, line)`` per progress line (trials finished ...).
+
+    Returns
+    -------
+    SimulatedSession
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    from hitl_study.operators.participant import SimulatedParticipant
+    from hitl_study.operators.params import draw_participant, participant_seed
+    from hitl_study.operators.respondent import SimulatedRespondent
+    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.runner import run_session
+    from hitl_study.study.sim_apparatus import SimApparatus
+    from hitl_study.study.store import Store
+
+    started = time.monotonic()
+    loaded = load_protocol(protocol_path)
+    pseed = participant_seed(seed, participant)
+    params = draw_participant(pseed)
+    say = (lambda line: queue.put((participant, line))) if queue is not None else None
+    for attempt in range(LOCK_RETRIES + 1):
+        with Store(data_dir) as store:
+            existing = store.session_for(participant)
+            if existing is not None and existing.status == "completed":
+                return SimulatedSession(participant, "skipped", False, 0,
+                                        time.monotonic() - started)
+            source = SimulatedParticipant(params, seed=pseed, control_hz=loaded.protocol.control_hz)
+            apparatus = SimApparatus(source, control_hz=loaded.protocol.control_hz)
+            try:
+                summary = run_session(loaded, store, participant, apparatus,
+                                      SimulatedRespondent(params, seed=pseed),
+                                      resume=existing is not None, synthetic=True, progress=say)
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or attempt == LOCK_RETRIES:
+                    raise
+                time.sleep(0.5 * (attempt + 1))
+                continue
+            finally:
+                apparatus.close()
+        return SimulatedSession(participant, summary.status, summary.resumed, summary.trials_run,
+                                time.monotonic() - started)
+    raise RuntimeError("unreachable")
+
+
+def _total_trials(protocol_path: str | Path) -> int:
+    from hitl_study.study.protocol import load_protocol
+
+    p = load_protocol(protocol_path).protocol
+    return len(p.methods) * len(p.tasks) * p.trials_per_block
+
+
+def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants: int,
+                   seed: int = 0, jobs: int = 1, show_progress: bool = True) -> list[SimulatedSession]:
+    """Simulate ``participants`` sessions (``S01`` ..), ``jobs`` at a time, with a progress bar.
+
+    Parameters
+    ----------
+    protocol_path, data_dir : str or Path
+    participants : int
+    seed : int
+        Seed of the participants' draws.
+    jobs : int
+        Worker processes (1: run in this process).
+    show_progress : bool
+        Show a rich progress bar of finished trials.
+
+    Returns
+    -------
+    list of SimulatedSession
+        In participant order.
+    """
+    from multiprocessing import Manager
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    ids = participant_ids(participants)
+    total = _total_trials(protocol_path) * len(ids)
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    results: dict[str, SimulatedSession] = {}
+    with Progress(*columns, disable=not show_progress, transient=False) as progress, \
+            Manager() as manager:
+        bar = progress.add_task("simulated trials", total=total)
+        queue = manager.Queue()
+
+        def drain() -> None:
+            while not queue.empty():
+                _, line = queue.get()
+                if ": " in line and " trial " in line:
+                    progress.advance(bar)
+
+        if jobs <= 1:
+            for pid in ids:
+                results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, queue)
+                drain()
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futures = {pool.submit(simulate_participant, str(protocol_path), str(data_dir),
+                                       pid, seed, queue): pid for pid in ids}
+                pending = set(futures)
+                while pending:
+                    done = {f for f in pending if f.done()}
+                    for future in done:
+                        results[futures[future]] = future.result()
+                    pending -= done
+                    drain()
+                    time.sleep(0.2)
+        drain()
+        progress.update(bar, completed=total)
+    return [results[pid] for pid in ids]

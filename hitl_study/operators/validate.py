@@ -1,0 +1,102 @@
+"""Check that simulated participants can do the tasks: success rate, time and switches per method.
+
+Every seed is a different participant (its own draw) on the task's layout seed 0, the layout all
+participants of the stage-1 study saw.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+
+def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 180.0,
+                        control_hz: float = 30.0, layout_seed: int = 0,
+                        params: dict | None = None) -> dict:
+    """One trial of participant ``seed`` on ``task`` with controller ``method``.
+
+    Returns
+    -------
+    dict
+        ``task``, ``method``, ``seed``, ``success`` (bool), ``time_s`` (timeout when not
+        successful), ``switches``, ``resets_required``, ``resets_requested``.
+
+    Notes
+    -----
+    Resets are handled as the session runner does: the scene is put back, the clock runs on.
+    """
+    from hitl_study.operators.params import draw_participant, participant_seed
+    from hitl_study.operators.participant import SimulatedParticipant
+    from hitl_study.study.protocol import MethodSpec, TaskSpec
+    from hitl_study.study.sim_apparatus import SimApparatus
+
+    pseed = participant_seed(0, f"V{seed:03d}")
+    source = SimulatedParticipant(draw_participant(pseed), seed=pseed, control_hz=control_hz)
+    apparatus = SimApparatus(source, control_hz=control_hz)
+    resets = {"required": 0, "requested": 0}
+    switches = 0
+    success = False
+    ticks = 0
+    try:
+        apparatus.begin_block(MethodSpec(controller=method, params=params or {}),
+                              TaskSpec(task=task))
+        apparatus.start_trial(1, layout_seed)
+        for ticks in range(1, int(round(timeout_s * control_hz)) + 1):
+            report = apparatus.tick()
+            switches = report.mode_switches
+            if report.success:
+                success = True
+                break
+            if report.required_reset or report.requested_reset:
+                kind = "required" if report.required_reset else "requested"
+                resets[kind] += 1
+                apparatus.reset_trial(kind)
+    finally:
+        apparatus.close()
+    return {"task": task, "method": method, "seed": int(seed), "success": success,
+            "time_s": ticks / control_hz if success else timeout_s, "switches": int(switches),
+            "resets_required": resets["required"], "resets_requested": resets["requested"]}
+
+
+def _run(args: tuple) -> dict:
+    return run_simulated_trial(*args)
+
+
+def validate(seeds: Iterable[int], tasks: Iterable[str], methods: Iterable[str],
+             timeout_s: float = 180.0, jobs: int = 1) -> list[dict]:
+    """:func:`run_simulated_trial` for every seed x task x method (``jobs`` processes, progress bar).
+
+    Returns
+    -------
+    list of dict
+        One row per trial (keys of :func:`run_simulated_trial`).
+    """
+    from rich.progress import track
+
+    jobs_list = [(t, m, s, timeout_s) for t in tasks for m in methods for s in seeds]
+    if jobs <= 1:
+        return [_run(a) for a in track(jobs_list, description="simulated trials")]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(track(pool.map(_run, jobs_list), total=len(jobs_list),
+                          description="simulated trials"))
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """Per task x method: ``task``, ``method``, ``n``, ``success_rate``, ``mean_time_s``,
+    ``mean_switches``, ``min_switches``, ``mean_resets``."""
+    out = []
+    keys = sorted({(r["task"], r["method"]) for r in rows})
+    for task, method in keys:
+        sel = [r for r in rows if r["task"] == task and r["method"] == method]
+        out.append({
+            "task": task, "method": method, "n": len(sel),
+            "success_rate": float(np.mean([r["success"] for r in sel])),
+            "mean_time_s": float(np.mean([r["time_s"] for r in sel])),
+            "mean_switches": float(np.mean([r["switches"] for r in sel])),
+            "min_switches": int(min(r["switches"] for r in sel)),
+            "mean_resets": float(np.mean([r["resets_required"] + r["resets_requested"]
+                                          for r in sel])),
+        })
+    return out

@@ -1,0 +1,218 @@
+"""The study apparatus on the PyBullet simulation: a task scene, a registered controller, an input.
+
+The input is either a simulated participant (:class:`~hitl_study.operators.SimulatedParticipant`)
+or a device a person holds (:class:`DeviceInput`: keyboard in the PyBullet window, or a gamepad).
+Either way the controller only ever sees a :class:`~hitl_study.devices.base.DeviceState`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+
+from hitl_study.control.base import Controller, make_controller
+from hitl_study.devices.base import DeviceState, InputDevice
+from hitl_study.sim.scene import TaskScene
+from hitl_study.sim.state import RobotState
+from hitl_study.sim.tasks.base import Phase
+from hitl_study.study.apparatus import Tick
+
+MODE_COLUMN = "mode"
+
+
+class InputSource(Protocol):
+    """What drives the controller: a simulated participant or a person's device."""
+
+    wants_reset: bool
+
+    def begin_block(self, controller: Controller) -> None: ...
+
+    def start_trial(self, seed: int) -> None: ...
+
+    def after_reset(self) -> None: ...
+
+    def act(self, state: RobotState, plan: list[Phase]) -> DeviceState: ...
+
+    def take_events(self) -> list[tuple[str, dict]]: ...
+
+
+class DeviceInput:
+    """A person's device as an input source (the plan is shown by the scene, not used here).
+
+    Parameters
+    ----------
+    make_device : callable
+        ``make_device(scene) -> InputDevice``, called once per scene (the keyboard needs the
+        scene's PyBullet client).
+    """
+
+    wants_reset = False
+
+    def __init__(self, make_device: Callable[[TaskScene], InputDevice]) -> None:
+        self.make_device = make_device
+        self.device: InputDevice | None = None
+        self._scene: TaskScene | None = None
+
+    def attach(self, scene: TaskScene) -> None:
+        """Open the device for ``scene`` (reopened when the scene changes)."""
+        if scene is not self._scene:
+            if self.device is not None:
+                self.device.stop()
+            self.device = self.make_device(scene).start()
+            self._scene = scene
+
+    def begin_block(self, controller: Controller) -> None:
+        """Nothing to learn: the person does that."""
+
+    def start_trial(self, seed: int) -> None:
+        """Nothing to prepare."""
+
+    def after_reset(self) -> None:
+        """Nothing to forget."""
+
+    def act(self, state: RobotState, plan: list[Phase]) -> DeviceState:
+        return self.device.read()
+
+    def take_events(self) -> list[tuple[str, dict]]:
+        return []
+
+    def close(self) -> None:
+        if self.device is not None:
+            self.device.stop()
+            self.device = None
+
+
+def _plain(data: dict) -> dict:
+    """JSON-safe copy of an event's data (NumPy scalars to Python numbers)."""
+    return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in data.items()}
+
+
+class SimApparatus:
+    """Trials on :class:`~hitl_study.sim.scene.TaskScene` with a registered controller.
+
+    Parameters
+    ----------
+    source : InputSource
+        A simulated participant or a :class:`DeviceInput`.
+    control_hz : float
+        Control rate (the protocol's).
+    gui : bool
+        Open the PyBullet viewer.
+    realtime : bool
+        Pace ticks to the wall clock (a person at the controls); simulated participants run as
+        fast as the CPU allows.
+    region : {"id", "ood"}
+        Layout region of the task scenes.
+    practice_seed : int
+        Layout of the familiarization scene.
+
+    Notes
+    -----
+    One scene per task is built on first use and kept for the session. The controller is built
+    from the method's ``controller`` and ``params`` at :meth:`begin_block`; a controller with a
+    ``bind_scene(scene)`` method gets the scene (a policy that needs the camera). Mode switches
+    are counted across resets within a trial (the controller is reset with the robot).
+    """
+
+    def __init__(self, source: InputSource, control_hz: float = 30.0, gui: bool = False,
+                 realtime: bool = False, region: str = "id", practice_seed: int = 0) -> None:
+        self.source = source
+        self.control_hz = control_hz
+        self.gui = gui
+        self.realtime = realtime
+        self.region = region
+        self.practice_seed = practice_seed
+        self.scenes: dict[tuple, TaskScene] = {}
+        self.scene: TaskScene | None = None
+        self.controller: Controller | None = None
+        self._switch_offset = 0
+        self._seed = 0
+        self._next_tick = 0.0
+
+    # ---------------------------------------------------------------- blocks
+    def begin_block(self, method: Any, task: Any) -> None:
+        key = (task.task, tuple(sorted((k, repr(v)) for k, v in task.params.items())))
+        if key not in self.scenes:
+            if self.gui and self.scenes:  # one viewer at a time
+                for scene in self.scenes.values():
+                    scene.close()
+                self.scenes.clear()
+            self.scenes[key] = TaskScene(task.task, seed=0, region=self.region, gui=self.gui,
+                                         control_hz=self.control_hz, task_params=dict(task.params))
+        self.scene = self.scenes[key]
+        if self.controller is not None:
+            self.controller.close()
+        self.controller = make_controller(method.controller, **method.params)
+        if hasattr(self.controller, "bind_scene"):
+            self.controller.bind_scene(self.scene)
+        if isinstance(self.source, DeviceInput):
+            self.source.attach(self.scene)
+        self.source.begin_block(self.controller)
+
+    def familiarize(self, seconds: float, should_stop: Callable[[], bool]) -> float:
+        """Free practice on the practice layout; required and requested resets put it back."""
+        self.start_trial(0, self.practice_seed)
+        ticks = int(round(seconds * self.control_hz))
+        for tick in range(ticks):
+            if should_stop():
+                return tick / self.control_hz
+            report = self.tick()
+            if report.success or report.required_reset or report.requested_reset:
+                self.reset_trial("practice")
+        return seconds
+
+    def start_trial(self, trial: int, seed: int) -> None:
+        self._seed = seed
+        self.scene.reset(seed)
+        self.controller.reset()
+        self._switch_offset = 0
+        self.source.start_trial(seed)
+        self._next_tick = time.monotonic()
+
+    def tick(self) -> Tick:
+        scene, controller = self.scene, self.controller
+        state = scene.robot_state()
+        device = self.source.act(state, scene.plan())
+        scene.step(controller.step(device, state))
+        status = scene.status()
+        if self.realtime:
+            self._next_tick += 1.0 / self.control_hz
+            delay = self._next_tick - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                self._next_tick = time.monotonic()
+        row = np.append(scene.state_vector(), float(controller.mode))
+        return Tick(
+            success=status.success,
+            required_reset=status.required_reset,
+            requested_reset=bool(self.source.wants_reset),
+            mode_switches=self._switch_offset + controller.mode_switches,
+            events=[(kind, _plain(data)) for kind, data in self.source.take_events()],
+            state=row,
+        )
+
+    def reset_trial(self, kind: str) -> None:
+        self._switch_offset += self.controller.mode_switches
+        self.scene.reset(self._seed)
+        self.controller.reset()
+        self.source.after_reset()
+
+    def state_columns(self) -> list[str]:
+        return [*self.scene.state_columns(), MODE_COLUMN]
+
+    def end_block(self) -> None:
+        """Scenes are kept for the next block of the same task."""
+
+    def close(self) -> None:
+        if self.controller is not None:
+            self.controller.close()
+            self.controller = None
+        if hasattr(self.source, "close"):
+            self.source.close()
+        for scene in self.scenes.values():
+            scene.close()
+        self.scenes.clear()
