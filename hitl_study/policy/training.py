@@ -44,7 +44,7 @@ class TrainResult:
     ----------
     checkpoint, loss_csv, loss_png : Path
     steps : int
-        Total optimiser steps in the checkpoint.
+        Optimiser steps in the checkpoint (fewer than planned after ``stop_at`` / a time budget).
     start_step : int
         Step the run started from (0, or the resumed checkpoint's step).
     final_loss : float
@@ -165,6 +165,8 @@ def train(
     episodes: list[int] | None = None,
     show_progress: bool = True,
     device: str = "cpu",
+    stop_at: int | None = None,
+    time_budget_s: float | None = None,
 ) -> TrainResult:
     """Train ``config``'s policy on a demonstration dataset and write its checkpoint.
 
@@ -190,6 +192,12 @@ def train(
     show_progress : bool
     device : str
         torch device for the optimisation (``"cpu"``; ``"cuda"`` where one exists).
+    stop_at : int, optional
+        Stop (and checkpoint) after this many steps although the schedule runs to ``steps``: a run
+        cut short on purpose, to be resumed.
+    time_budget_s : float, optional
+        Stop (and checkpoint) once this much wall time went into optimiser steps; the benchmark
+        gives the thesis config the fast config's budget this way.
 
     Returns
     -------
@@ -219,6 +227,8 @@ def train(
     batch = min(tc.batch_size, frames)
     if epochs is not None:
         steps = epochs * math.ceil(frames / batch)
+    if steps is None and previous is not None:
+        steps = previous["config"]["training"]["steps"]  # the interrupted run's plan
     total = int(steps if steps is not None else tc.steps)
     if total <= 0:
         raise UserInputError(f"steps must be positive (got {total})", key="steps")
@@ -281,10 +291,14 @@ def train(
     columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("loss {task.fields[loss]:.4f}"), TimeRemainingColumn())
     policy.train()
+    end = total if stop_at is None else max(start, min(total, int(stop_at)))
+    reached = start
     with Progress(*columns, disable=not show_progress) as progress:
         job = progress.add_task(f"train {config.method}:{config.preset}", total=total, completed=start,
                                 loss=float("nan"))
-        for step in range(start, total):
+        for step in range(start, end):
+            if time_budget_s is not None and time.perf_counter() - began >= time_budget_s:
+                break
             idx = torch.randint(0, frames, (batch,), generator=generator)
             points, state, action = (data[k][idx] for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION))
             if _augmenting(config):
@@ -298,12 +312,13 @@ def train(
             ema.step(policy.parameters())
             history.append([step + 1, float(loss.detach()), scheduler.get_last_lr()[0]])
             progress.update(job, advance=1, loss=history[-1][1])
-            if (step + 1) % tc.checkpoint_every == 0 and step + 1 < total:
-                checkpoint(step + 1)
-    checkpoint(total)
+            reached = step + 1
+            if reached % tc.checkpoint_every == 0 and reached < end:
+                checkpoint(reached)
+    checkpoint(reached)
     _write_loss_curve(history, csv_path, png_path, f"{config.method}:{config.preset} ({frames} frames)")
     tail = [h[1] for h in history[-50:]] or [float("nan")]
-    return TrainResult(checkpoint=out_path, loss_csv=csv_path, loss_png=png_path, steps=total,
+    return TrainResult(checkpoint=out_path, loss_csv=csv_path, loss_png=png_path, steps=reached,
                        start_step=start, final_loss=float(np.mean(tail)),
                        train_time_s=time_before + time.perf_counter() - began, frames=frames)
 
