@@ -64,6 +64,9 @@ class IKGains:
     limit_weight : float
         Extra weight of a joint at its limit in the weighted DLS (grows quadratically inside the
         margin), so the other joints take over its share of the motion.
+    position_singular_m, singular_damping : float
+        Below ``position_singular_m`` (smallest singular value of the position Jacobian, m/rad:
+        the arm stretched out) the damping grows smoothly up to ``singular_damping``.
     """
 
     damping: float = 0.02
@@ -75,6 +78,8 @@ class IKGains:
     limit_stop_rad: float = 0.02
     nullspace_gain: float = 0.5
     limit_weight: float = 50.0
+    position_singular_m: float = 0.15
+    singular_damping: float = 0.15
 
 
 @dataclass
@@ -243,8 +248,18 @@ class Gen3:
         return TwistCommand(linear=lin, angular=ang, gripper=float(np.clip(cmd.gripper, -1, 1)))
 
     def apply(self, cmd: TwistCommand) -> None:
-        """Set the (capped) command used from the next control tick on."""
-        self._cmd = self.cap(cmd)
+        """Set the (capped) command used from the next control tick on.
+
+        When the arm motion command becomes zero, the held pose is where the tool is then: a
+        target it lagged behind (pushed past its reach, blocked by contact) is dropped, so letting
+        go of the stick always means "stay here".
+        """
+        capped = self.cap(cmd)
+        moving = lambda c: bool(np.any(c.linear) or np.any(c.angular))  # noqa: E731
+        if moving(self._cmd) and not moving(capped):
+            self._target_pos, quat = self.ee_pose()
+            self._target_rot = Rotation.from_quat(quat)
+        self._cmd = capped
 
     @property
     def command(self) -> TwistCommand:
@@ -259,9 +274,10 @@ class Gen3:
         qdot = W^-1 J^T (J W^-1 J^T + lambda^2 I)^-1 v + (I - J^+ J) qdot_0, with v the commanded
         twist plus a proportional pull towards the target pose (clipped to the caps per axis, the
         angular part in the tool frame, then rotated to the base frame), W a diagonal weight that
-        grows for joints near a limit, and qdot_0 a push away from nearby joint limits. Joints are then slowed linearly inside
-        the limit margin (no velocity towards a limit closer than ``limit_stop_rad``) and the whole
-        vector is scaled to the joint speed limit, which keeps its direction.
+        grows for joints near a limit, and qdot_0 a push away from nearby joint limits. Joint speed
+        towards a limit is bounded linearly inside the limit margin (zero at ``limit_stop_rad``);
+        the task part is scaled as a whole to respect those bounds, so the tool slows down along its
+        path instead of leaving it, and the whole vector is scaled to the joint speed limit.
         """
         g = self.gains
         cmd = self._cmd
@@ -287,15 +303,14 @@ class Gen3:
         v = np.concatenate([v_lin, rot.apply(w_tool)])
         q = self.joint_positions()
         jac = self._jacobian(q)
-        # joints near a limit get a large weight, so the redundancy moves the others instead
-        w_inv = 1.0 / self._limit_weights(q)
-        jw = jac * w_inv
-        jjt = jw @ jac.T + g.damping**2 * np.eye(6)
-        jpinv = jw.T @ np.linalg.solve(jjt, np.eye(6))
-        qdot = jpinv @ v
+        qdot_task = self._position_first(jac, v, 1.0 / self._limit_weights(q))
         # exact null-space projector (the damped one leaks into the task and makes the tool drift)
-        qdot += (np.eye(7) - np.linalg.pinv(jac, rcond=1e-3) @ jac) @ self._limit_push(q)
-        qdot = self._limit_clamp(q, qdot)
+        qdot_null = (np.eye(7) - np.linalg.pinv(jac, rcond=1e-3) @ jac) @ self._limit_push(q)
+        # slow the whole task motion rather than clip joints one by one: clipping a single joint
+        # bends the tool's path (a pure rotation would start to translate)
+        qdot = qdot_null + self._limit_scale(q, qdot_task, qdot_null) * qdot_task
+        # the null-space push alone may break a bound: scale everything, never clip one joint
+        qdot *= self._limit_scale(q, qdot, np.zeros(7))
         peak = np.max(np.abs(qdot))
         if peak > self.limits.joint:
             qdot *= self.limits.joint / peak
@@ -314,6 +329,29 @@ class Gen3:
                                        physicsClientId=self.client)
         return np.vstack([np.asarray(lin)[:, :7], np.asarray(ang)[:, :7]])
 
+    def _position_first(self, jac: np.ndarray, v: np.ndarray, w_inv: np.ndarray) -> np.ndarray:
+        """Joint velocities for twist ``v``, position before orientation.
+
+        The tool's position is solved first (weighted damped least squares); the orientation is
+        solved in the null space of the position task. Near a singularity the damping then costs
+        rotation speed, never position: a rotation command keeps the tool where it is. The
+        damping grows as the position Jacobian's smallest singular value falls below
+        ``position_singular_m`` (Nakamura & Hanafusa 1986), so a stretched-out arm settles.
+        """
+        g = self.gains
+        jp, jr = jac[:3], jac[3:]
+        sigma = np.linalg.svd(jp, compute_uv=False)[-1]
+        near = max(0.0, 1.0 - (sigma / g.position_singular_m) ** 2)
+        damp = g.damping**2 + g.singular_damping**2 * near
+        jpw = jp * w_inv
+        jp_pinv = jpw.T @ np.linalg.solve(jpw @ jp.T + damp * np.eye(3), np.eye(3))
+        qdot = jp_pinv @ v[:3]
+        null_p = np.eye(7) - np.linalg.pinv(jp, rcond=1e-3) @ jp
+        jr_n = jr @ null_p
+        jrw = jr_n * w_inv
+        jr_pinv = jrw.T @ np.linalg.solve(jrw @ jr_n.T + damp * np.eye(3), np.eye(3))
+        return qdot + null_p @ (jr_pinv @ (v[3:] - jr @ qdot))
+
     def _limit_weights(self, q: np.ndarray) -> np.ndarray:
         g = self.gains
         gap = np.minimum(q - self.joint_lower, self.joint_upper - q)
@@ -331,13 +369,25 @@ class Gen3:
         push[near_hi] = -g.nullspace_gain * (g.limit_margin_rad - hi_gap[near_hi])
         return push
 
-    def _limit_clamp(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+    def _limit_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         g = self.gains
         # the allowed speed towards a limit shrinks linearly to zero at limit_stop_rad
         rate = self.limits.joint / (g.limit_margin_rad - g.limit_stop_rad)
         max_down = np.clip((q - self.joint_lower - g.limit_stop_rad) * rate, 0, np.inf)
         max_up = np.clip((self.joint_upper - q - g.limit_stop_rad) * rate, 0, np.inf)
-        return np.clip(qdot, -max_down, max_up)
+        return max_down, max_up
+
+    def _limit_scale(self, q: np.ndarray, task: np.ndarray, null: np.ndarray) -> float:
+        """Largest s in [0, 1] with ``null + s * task`` inside every joint's speed bounds."""
+        max_down, max_up = self._limit_bounds(q)
+        scale = 1.0
+        for b, a, lo, hi in zip(task, null, max_down, max_up):
+            if b > 1e-12:
+                scale = min(scale, (hi - a) / b)
+            elif b < -1e-12:
+                scale = min(scale, (lo + a) / -b)
+        return float(np.clip(scale, 0.0, 1.0))
+
 
     def _update_gripper(self, gripper_cmd: float) -> None:
         grip = self._grip

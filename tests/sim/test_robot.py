@@ -126,3 +126,24 @@ def test_gripper_closes_and_opens_at_the_speed_cap(world):
     assert r.gripper_opening() < 0.03
     run(world, TwistCommand(gripper=1.0), 150)
     assert r.gripper_opening() > 0.97
+
+
+@pytest.mark.parametrize("axis, sign", [(0, -1), (0, 1), (1, -1), (1, 1)])
+def test_rotating_into_a_joint_limit_slows_without_translating(world, axis, sign):
+    # clear of the table, hold a rotation for 5 s: some wrist joint reaches its limit margin, and
+    # the tool must stop turning rather than start to translate
+    run(world, TwistCommand(linear=np.array([0.0, 0.0, 0.08])), 60)
+    run(world, TwistCommand.zero(), 15)
+    r = world.robot
+    p0 = r.ee_pose()[0]
+    omega = np.zeros(3)
+    omega[axis] = sign * SpeedLimits().angular[axis]
+    worst = 0.0
+    r.apply(TwistCommand(angular=omega))
+    for _ in range(150):
+        world.tick()
+        worst = max(worst, float(np.linalg.norm(r.ee_pose()[0] - p0)))
+    lim = np.isfinite(r.joint_lower)
+    q = r.joint_positions()
+    assert np.all(q[lim] > r.joint_lower[lim]) and np.all(q[lim] < r.joint_upper[lim])
+    assert worst <= 0.005
