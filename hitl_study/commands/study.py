@@ -70,29 +70,67 @@ def run(
     participant: str = typer.Option(..., "--participant", help="Pseudonymous participant id."),
     data: Path = DATA_OPTION,
     resume: bool = typer.Option(False, "--resume", help="Continue this participant's unfinished session."),
-    input_: str = typer.Option("standin", "--input", help="standin (the core's deterministic stand-in)."),
+    input_: str = typer.Option(
+        "standin", "--input",
+        help="keyboard (PyBullet window), gamepad (pygame), or standin (the core's deterministic stand-in)."),
+    gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (keyboard/gamepad input)."),
+    mapping: str = typer.Option("extreme3d", "--mapping", help="Gamepad mapping name or YAML file."),
     skip_familiarization: bool = typer.Option(False, help="Skip familiarization (piloting)."),
     tick_sleep_s: float = typer.Option(0.0, help="Stand-in only: seconds to sleep per tick."),
 ) -> None:
-    """Run (or resume) one participant's session."""
+    """Run (or resume) one participant's session.
+
+    With --input keyboard or gamepad the experimenter drives the trial from this terminal with
+    single keys: s success, f failure, r required reset, q requested reset, p pause/resume,
+    k skip familiarization, a abort; forms are answered here (docs/simulated_participants.md).
+    """
     from hitl_study.study.protocol import load_protocol
     from hitl_study.study.runner import run_session
     from hitl_study.study.standin import StandInApparatus, StandInRespondent
     from hitl_study.study.store import Store
 
-    if input_ != "standin":
-        raise UserInputError(f"--input {input_!r}: expected standin")
+    if input_ not in ("standin", "keyboard", "gamepad"):
+        raise UserInputError(f"--input {input_!r}: expected keyboard, gamepad or standin")
+    if input_ == "keyboard" and not gui:
+        raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
     loaded = load_protocol(protocol)
     console = Console(stderr=True)
-    with Store(data) as store:
+    experimenter = None
+    if input_ == "standin":
         apparatus = StandInApparatus(loaded.protocol.control_hz,
                                      participant_seed=zlib.crc32(participant.encode()),
                                      tick_sleep_s=tick_sleep_s)
-        summary = run_session(
-            loaded, store, participant, apparatus, StandInRespondent(), resume=resume,
-            synthetic=True, skip_familiarization=skip_familiarization,
-            progress=lambda line: console.print(line),
-        )
+        respondent = StandInRespondent()
+    else:
+        from hitl_study.operators.human import TerminalExperimenter, TerminalRespondent
+        from hitl_study.study.sim_apparatus import DeviceInput, SimApparatus
+
+        if input_ == "keyboard":
+            from hitl_study.devices import KeyboardDevice
+
+            source = DeviceInput(lambda scene: KeyboardDevice(client=scene.world.client))
+        else:
+            from hitl_study.devices import GamepadDevice
+
+            source = DeviceInput(lambda scene: GamepadDevice(mapping))
+        apparatus = SimApparatus(source, control_hz=loaded.protocol.control_hz, gui=gui,
+                                 realtime=True)
+        experimenter = TerminalExperimenter()
+        respondent = TerminalRespondent(experimenter)
+        console.print("keys: s success, f failure, r required reset, q requested reset, "
+                      "p pause/resume, k skip familiarization, a abort")
+    try:
+        with Store(data) as store:
+            summary = run_session(
+                loaded, store, participant, apparatus, respondent, experimenter,
+                resume=resume, synthetic=input_ == "standin",
+                skip_familiarization=skip_familiarization,
+                progress=lambda line: console.print(line),
+            )
+    finally:
+        if experimenter is not None:
+            experimenter.restore()
+        apparatus.close()
     console.print(f"participant {participant}: session {summary.status}"
                   f"{' (resumed)' if summary.resumed else ''}, {summary.trials_run} trials run")
     if summary.status != "completed":

@@ -318,6 +318,7 @@ class SimulatedParticipant:
         def alignment(m: ModeModel) -> float:
             cols = m.linear[:2, lin_axes]
             norms = np.linalg.norm(cols, axis=0)
+            # forward or backward: whichever needs the smaller turn
             return float(np.max(np.abs(e_h[:2] @ cols) / np.maximum(norms, 1e-9)))
 
         now = alignment(model)

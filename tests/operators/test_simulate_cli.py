@@ -1,0 +1,60 @@
+"""``hitl-study simulate``: killed with SIGKILL mid-session, resumed, then exported."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+PROTOCOL = ROOT / "protocols" / "quick_demo.yaml"
+CLI = [sys.executable, "-m", "hitl_study"]
+
+
+def _completed(db: Path) -> list[tuple]:
+    if not db.exists():
+        return []
+    with sqlite3.connect(db, timeout=30) as con:
+        return con.execute(
+            "SELECT id, block_id, trial, completion_time_s, ended_at FROM trials "
+            "WHERE status='completed' ORDER BY id").fetchall()
+
+
+def test_simulate_survives_sigkill_and_exports(tmp_path):
+    data = tmp_path / "study"
+    db = data / "study.sqlite"
+    proc = subprocess.Popen([*CLI, "simulate", str(PROTOCOL), "--participants", "1", "--data",
+                             str(data)], cwd=ROOT, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 150
+        while len(_completed(db)) < 1 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.5)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the session's own process group
+        proc.wait()
+    before = _completed(db)
+    assert 1 <= len(before) < 4, "kill the session between its first and last trial"
+
+    done = subprocess.run([*CLI, "simulate", str(PROTOCOL), "--participants", "2", "--data",
+                           str(data), "--jobs", "2"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=400)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "S01: completed (resumed)" in done.stderr
+    after = _completed(db)
+    assert after[:len(before)] == before  # finished trials kept as they were, none redone
+    assert len(after) == 8  # 2 participants x 2 methods x 2 tasks x 1 trial
+
+    exported = subprocess.run([*CLI, "export", "--data", str(data)], cwd=ROOT,
+                              capture_output=True, text=True, timeout=120)
+    assert exported.returncode == 0, exported.stderr
+    trials = pd.read_csv(data / "export" / "trials.csv")
+    assert len(trials) == 8 and set(trials["participant"]) == {"S01", "S02"}
+    assert trials["synthetic"].eq(1).all()
+    assert (trials["mode_switches"] > 0).all()
+    answers = pd.read_csv(data / "export" / "answers.csv")
+    assert len(answers) > 0
