@@ -199,6 +199,10 @@ class PolicyConfig:
         State MLP ``state -> h -> ReLU -> h``.
     seed : int
         Seed of the initial DDIM noise at inference (and the default training seed).
+    fps_input_max : int or None
+        Before down-sampling, keep a seeded uniform random subset of at most this many points
+        (None: all points, as the thesis). Farthest point sampling costs ~25 ms for 50k -> 2048
+        points here but ~4 ms from 8192; the fast presets use it to fit a 30 Hz loop.
     """
 
     method: ClassVar[str] = ""
@@ -213,9 +217,14 @@ class PolicyConfig:
     scheduler: SchedulerConfig = field(default_factory=SchedulerConfig)
     training: TrainingConfig = field(default_factory=TrainingConfig)
     seed: int = 0
+    fps_input_max: int | None = None
 
     def __post_init__(self) -> None:
         _dims((self.n_points,), "n_points")
+        if self.fps_input_max is not None:
+            _dims((self.fps_input_max,), "fps_input_max")
+            if self.fps_input_max < self.n_points:
+                raise UserInputError(f"must be >= n_points ({self.n_points})", key="fps_input_max")
         _dims((self.state_hidden_dim,), "state_hidden_dim")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise UserInputError(f"must be an integer (got {self.seed!r})", key="seed")

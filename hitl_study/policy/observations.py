@@ -1,5 +1,8 @@
 """From a recorded (or live) step to each policy's observation, and from a pose to its action.
 
+(``fps_input_max``, fast presets only: first a seeded random subset of at most that many points;
+from a stored step it is drawn from the raw rows, before the crop.)
+
 HITL-D
     crop box (base frame) -> farthest point sampling to ``n_points`` of xyz+rgb -> xyz centred;
     state = end-effector xyz; action = extrinsic xyz Euler angles of the end-effector orientation.
@@ -37,6 +40,14 @@ def _to_count(points: np.ndarray, n: int, seed: int) -> np.ndarray:
     return np.concatenate([points, points[extra]], axis=0)
 
 
+def _pre_sample(points: np.ndarray, limit: int | None, seed: int) -> np.ndarray:
+    """A seeded uniform random subset of at most ``limit`` rows (all rows when ``limit`` is None)."""
+    if limit is None or len(points) <= limit:
+        return points
+    keep = np.random.default_rng(seed).choice(len(points), size=limit, replace=False)
+    return points[np.sort(keep)]
+
+
 def _centred(points: np.ndarray) -> np.ndarray:
     out = np.array(points, dtype=np.float32)
     out[:, :3] -= out[:, :3].mean(axis=0)
@@ -64,7 +75,7 @@ def hitl_d_observation(config: HitlDConfig, cloud_xyzrgb: np.ndarray, ee_positio
     """
     cloud = np.asarray(cloud_xyzrgb, dtype=np.float64)
     cloud = cloud[np.isfinite(cloud[:, :3]).all(axis=1)]
-    cropped = crop_box(cloud, config.crop_min, config.crop_max)
+    cropped = _pre_sample(crop_box(cloud, config.crop_min, config.crop_max), config.fps_input_max, seed)
     points = _to_count(cropped, config.n_points, seed)
     return {K.OBS_POINT_CLOUD: _centred(points), K.OBS_STATE: np.asarray(ee_position, dtype=np.float32)}
 
@@ -89,7 +100,7 @@ def hitl_hgd_observation(config: HitlHgdConfig, segmented_xyz: np.ndarray, centr
         ``point_cloud`` (n_points, 3) float32 (centred), ``state`` (4 K,) float32.
     """
     pts = np.asarray(segmented_xyz, dtype=np.float64)[:, :3]
-    pts = pts[np.isfinite(pts).all(axis=1)]
+    pts = _pre_sample(pts[np.isfinite(pts).all(axis=1)], config.fps_input_max, seed)
     if len(pts) > config.n_points:
         pts = hgd_downsample(pts, config.n_points, voxel=config.voxel_size, large=config.voxel_trigger_points,
                              min_voxels=config.voxel_min_voxels, shrink=config.voxel_shrink, seed=seed)
@@ -126,17 +137,19 @@ def step_observation(config: PolicyConfig, step: dict, demos: Demonstrations, se
         As :func:`hitl_d_observation` or :func:`hitl_hgd_observation`.
     """
     pose = demos.camera_to_base
-    cloud = np.asarray(step[K.POINT_CLOUD], dtype=np.float64)
-    cloud = np.concatenate([_to_base(cloud[:, :3], pose), cloud[:, 3:]], axis=1)
+    cloud = np.asarray(step[K.POINT_CLOUD])
     if config.method == HITL_D:
+        # the random subset (fast presets) is taken from the raw rows, before the transform
+        cloud = _pre_sample(cloud, config.fps_input_max, seed).astype(np.float64)
+        cloud = np.concatenate([_to_base(cloud[:, :3], pose), cloud[:, 3:]], axis=1)
         return hitl_d_observation(config, cloud, step[K.EE_POSITION], seed)
     if K.POINT_LABELS not in step:
         raise UserInputError("HITL-HGD needs point_labels in the demonstrations", path=demos.path)
     wanted = {config.gripper_prompt, *config.task_objects}
     labels = [lab for lab, prompt in demos.point_label_prompts.items() if prompt in wanted]
-    mask = np.isin(step[K.POINT_LABELS], labels)
+    segmented = _pre_sample(cloud[np.isin(step[K.POINT_LABELS], labels), :3], config.fps_input_max, seed)
     centroids = {p: _to_base(np.asarray(c, dtype=np.float64), pose) for p, c in step[K.CENTROIDS].items()}
-    return hitl_hgd_observation(config, cloud[mask, :3], centroids, seed)
+    return hitl_hgd_observation(config, _to_base(segmented.astype(np.float64), pose), centroids, seed)
 
 
 def pose_action(config: PolicyConfig, ee_quaternion: np.ndarray) -> np.ndarray:

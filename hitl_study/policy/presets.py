@@ -51,6 +51,7 @@ def hitl_d_fast() -> HitlDConfig:
     """HITL-D sized for a 30 Hz loop on 2 CPU cores (same point count and structure, narrower)."""
     return HitlDConfig(
         preset="fast",
+        fps_input_max=8192,
         encoder=EncoderConfig(hidden_dims=(32, 64, 128), out_dim=64, activate_last=False),
         unet=UNetConfig(down_dims=(128, 256), blocks_per_level=1, mid_blocks=1, centre_tap=True),
         training=TrainingConfig(subsample_steps=256, lr=3e-4, warmup_steps=100, batch_size=128),
@@ -71,6 +72,7 @@ def hitl_hgd_fast() -> HitlHgdConfig:
     """HITL-HGD sized for a 30 Hz loop on 2 CPU cores (same point count and structure, narrower)."""
     return HitlHgdConfig(
         preset="fast",
+        fps_input_max=8192,
         encoder=EncoderConfig(hidden_dims=(64, 128, 256), out_dim=64, final_norm=False),
         unet=UNetConfig(down_dims=(128, 256), blocks_per_level=1, mid_blocks=1, centre_tap=True),
         training=TrainingConfig(subsample_steps=1024, lr=3e-4, warmup_steps=100, batch_size=128),
@@ -132,6 +134,11 @@ def _merge(base: dict, extra: dict) -> dict:
 
 
 def _coerce(value, hint, key: str):
+    args = typing.get_args(hint)
+    if type(None) in args:  # ``X | None``
+        if value is None:
+            return None
+        hint = next(a for a in args if a is not type(None))
     origin = typing.get_origin(hint)
     if dataclasses.is_dataclass(hint):
         if not isinstance(value, dict):

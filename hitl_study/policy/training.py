@@ -297,8 +297,10 @@ def train(
         job = progress.add_task(f"train {config.method}:{config.preset}", total=total, completed=start,
                                 loss=float("nan"))
         for step in range(start, end):
-            if time_budget_s is not None and time.perf_counter() - began >= time_budget_s:
-                break
+            if time_budget_s is not None and step > start:
+                per_step = (time.perf_counter() - began) / (step - start)
+                if time.perf_counter() - began + per_step > time_budget_s:
+                    break  # the next step would overrun the budget (at least one step is always run)
             idx = torch.randint(0, frames, (batch,), generator=generator)
             points, state, action = (data[k][idx] for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION))
             if _augmenting(config):

@@ -1,0 +1,157 @@
+"""Policy benchmarks: per-step latency, training time and orientation error, thesis vs fast.
+
+``run_benchmarks(quick)`` measures, for ``hitl_d`` and ``hitl_hgd`` in their ``thesis`` and
+``fast`` presets side by side, on seeded synthetic demonstrations
+(:mod:`hitl_study.policy.synthetic`):
+
+* per-step latency of perception (camera -> base, crop / segmentation, voxel grid, FPS, constraint
+  vector) and of inference (encoder + 10 DDIM steps), medians over repeated calls on a 50k-point
+  raw cloud, with 1 and 2 torch threads;
+* training time (1 torch thread): the fast config trains for a fixed number of steps; the thesis config, which cannot
+  converge on this CPU, gets the same wall-clock budget (said in the output: ``budget_note``);
+* orientation error (geodesic, degrees) on the training frames and on held-out episodes.
+"""
+
+from __future__ import annotations
+
+import gc
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from rich.console import Console
+
+from hitl_study.policy import keys as K
+from hitl_study.policy.checkpoint import load_policy
+from hitl_study.policy.dataset import load_demonstrations
+from hitl_study.policy.modeling import DiffusionPolicy, action_to_matrix
+from hitl_study.policy.observations import build_training_set, resolve_task_objects, step_observation
+from hitl_study.policy.presets import make_config
+from hitl_study.policy.rotations import geodesic_angle_deg
+from hitl_study.policy.synthetic import make_synthetic_demonstrations
+from hitl_study.policy.training import train
+
+METHODS = ("hitl_d", "hitl_hgd")
+# One thread: on this 2-core machine, shared with the simulation, two threads were slower (~1 s vs
+# ~2.5 s per fast HITL-D step at batch 128) because the threads wait for each other.
+TRAIN_THREADS = 1
+PRESETS = ("fast", "thesis")
+
+
+def _median_ms(fn, reps: int) -> float:
+    fn()  # warm-up (allocations, oneDNN kernels)
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times) * 1e3)
+
+
+def _latency(config, demos, step: dict, reps: int) -> dict:
+    """Perception and inference time of one control step (untrained weights: the cost is the same)."""
+    policy = DiffusionPolicy(config).eval()
+    obs = step_observation(config, step, demos)
+    policy.state_normalizer.fit(torch.as_tensor(obs[K.OBS_STATE])[None].repeat(2, 1))
+    policy.action_normalizer.fit(torch.zeros(2, config.action_dim))
+    out = {"params_millions": round(sum(p.numel() for p in policy.parameters()) / 1e6, 3),
+           "perception_ms": round(_median_ms(lambda: step_observation(config, step, demos), reps), 2)}
+    if config.method == "hitl_hgd":  # a segmentation large enough for the voxel-grid rule (> 20k points)
+        crowded = {**step, K.POINT_LABELS: np.where(step[K.POINT_LABELS] == 0, 3, step[K.POINT_LABELS])}
+        out["perception_voxel_rule_ms"] = round(
+            _median_ms(lambda: step_observation(config, crowded, demos), max(1, reps // 5)), 2)
+    for threads in (1, 2):
+        torch.set_num_threads(threads)
+        out[f"inference_ms_{threads}thread"] = round(_median_ms(lambda: policy.predict(obs), reps), 2)
+    out["step_ms_1thread"] = round(out["perception_ms"] + out["inference_ms_1thread"], 2)
+    del policy
+    gc.collect()
+    return out
+
+
+def _errors(checkpoint: Path, demos, episodes: list[int]) -> dict:
+    policy = load_policy(checkpoint)
+    data = build_training_set(policy.config, demos, episodes=episodes, show_progress=False)
+    preds = []
+    for start in range(0, len(data[K.ACTION]), 64):
+        chunk = slice(start, start + 64)
+        preds.append(policy.predict_batch({K.OBS_POINT_CLOUD: data[K.OBS_POINT_CLOUD][chunk],
+                                           K.OBS_STATE: data[K.OBS_STATE][chunk]}))
+    err = geodesic_angle_deg(np.concatenate(preds), action_to_matrix(policy.config.method, data[K.ACTION]))
+    return {"median_deg": round(float(np.median(err)), 2), "mean_deg": round(float(np.mean(err)), 2),
+            "p90_deg": round(float(np.percentile(err, 90)), 2), "frames": int(len(err))}
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """Measure the policies' latency, training time and accuracy.
+
+    Parameters
+    ----------
+    quick : bool
+        A smoke run: fewer repetitions, fewer episodes and training steps (errors then mean little).
+
+    Returns
+    -------
+    dict
+        ``setup`` (episodes, steps, points, threads), and per ``"<method>:<preset>"``:
+        ``params_millions``, ``perception_ms``, ``inference_ms_1thread``, ``inference_ms_2thread``,
+        ``step_ms_1thread``, ``train_steps``, ``train_time_s``, ``s_per_step``, ``final_loss``,
+        ``train_error`` and ``heldout_error`` (``median_deg``, ``mean_deg``, ``p90_deg``, ``frames``),
+        and ``budget_note`` for the thesis configs.
+    """
+    console = Console(stderr=True)
+    threads_before = torch.get_num_threads()
+    n_train, n_held = (2, 1) if quick else (4, 2)
+    ep_steps = 48 if quick else 96
+    fast_steps = 30 if quick else 150
+    reps = {"fast": 5 if quick else 30, "thesis": 1 if quick else 5}
+    results: dict = {"setup": {
+        "train_episodes": n_train, "heldout_episodes": n_held, "steps_per_episode": ep_steps,
+        "raw_points_latency": 50_000, "fast_train_steps": fast_steps, "train_threads": TRAIN_THREADS,
+        "demos": "synthetic box approach (hitl_study.policy.synthetic)",
+    }}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        raw = load_demonstrations(make_synthetic_demonstrations(
+            tmp / "raw.zarr", n_episodes=1, steps_per_episode=2, points_per_step=50_000, seed=11))
+        raw_step_arrays = raw.steps(np.array([1]))
+        raw_step = {K.POINT_CLOUD: raw_step_arrays[K.POINT_CLOUD][0], K.EE_POSITION: raw_step_arrays[K.EE_POSITION][0],
+                    K.POINT_LABELS: raw_step_arrays[K.POINT_LABELS][0],
+                    K.CENTROIDS: {p: c[0] for p, c in raw_step_arrays[K.CENTROIDS].items()}}
+        demos_path = make_synthetic_demonstrations(tmp / "demos.zarr", n_episodes=n_train + n_held,
+                                                   steps_per_episode=ep_steps, points_per_step=6000, seed=7)
+        demos = load_demonstrations(demos_path)
+        train_eps, held_eps = list(range(n_train)), list(range(n_train, n_train + n_held))
+        for method in METHODS:
+            budget = None
+            for preset in PRESETS:
+                name = f"{method}:{preset}"
+                config = resolve_task_objects(make_config(method, preset), demos)
+                console.print(f"[bold]policy bench[/bold] {name}: latency")
+                entry = _latency(config, raw, raw_step, reps[preset])
+                torch.set_num_threads(TRAIN_THREADS)
+                console.print(f"[bold]policy bench[/bold] {name}: training")
+                ckpt = tmp / f"{method}_{preset}.pt"
+                result = train(config, demos_path, ckpt, steps=fast_steps, episodes=train_eps, seed=0,
+                               show_progress=False, time_budget_s=budget)
+                if preset == "fast":
+                    budget = result.train_time_s
+                else:
+                    entry["budget_note"] = (
+                        f"thesis size cannot converge on this CPU: trained for the fast config's wall-clock "
+                        f"budget ({budget:.0f} s), {result.steps} of {fast_steps} steps")
+                entry.update({
+                    "train_steps": result.steps, "train_time_s": round(result.train_time_s, 1),
+                    "s_per_step": round(result.train_time_s / max(1, result.steps), 3),
+                    "batch_size": config.training.batch_size, "final_loss": round(result.final_loss, 5),
+                    "train_error": _errors(ckpt, demos, train_eps),
+                    "heldout_error": _errors(ckpt, demos, held_eps),
+                })
+                ckpt.unlink()
+                gc.collect()
+                results[name] = entry
+                console.print(f"  {name}: {entry}")
+    torch.set_num_threads(threads_before)
+    return results
