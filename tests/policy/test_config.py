@@ -50,6 +50,7 @@ def test_thesis_unet_has_about_255m_parameters():
     (lambda: make_config("hitl_d", training={"nope": 1}), "training.nope"),
     (lambda: make_config("hitl_d", n_points="many"), "n_points"),
     (lambda: make_config("hitl_x"), "method"),
+    (lambda: make_config("hitl_d", fps_input_max=100), "fps_input_max"),
 ])
 def test_validation_names_the_field(build, key):
     with pytest.raises(UserInputError) as info:

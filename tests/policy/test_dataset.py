@@ -101,6 +101,17 @@ def test_hitl_d_observation_crops_samples_and_centres():
         hitl_d_observation(config, outside, [0, 0, 0])
 
 
+def test_fast_preset_pre_samples_before_fps_and_is_seeded():
+    config = make_config("hitl_d", n_points=64, fps_input_max=128)
+    cloud = np.column_stack([np.random.default_rng(2).uniform(0.2, 0.6, (5000, 3)), np.zeros((5000, 3))])
+    a = hitl_d_observation(config, cloud, [0, 0, 0], seed=3)[K.OBS_POINT_CLOUD]
+    b = hitl_d_observation(config, cloud, [0, 0, 0], seed=3)[K.OBS_POINT_CLOUD]
+    c = hitl_d_observation(config, cloud, [0, 0, 0], seed=4)[K.OBS_POINT_CLOUD]
+    assert a.shape == (64, 6)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
 def test_hgd_constraint_vector_on_a_constructed_scene():
     config = make_config("hitl_hgd", n_points=32, task_objects=("cup", "plate"))
     gripper, forearm = np.array([0.5, 0.0, 0.3]), np.array([0.5, 0.0, 0.45])  # pointing straight down
