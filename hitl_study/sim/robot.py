@@ -12,9 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
-from scipy.spatial.transform import Rotation
 
-from hitl_study.sim import assets
+from hitl_study.sim import assets, quaternions
 from hitl_study.sim.state import RobotState, TwistCommand
 
 HOME_DEG = (0.1, 65.0, -179.9, -120.0, 0.0, 100.0, 90.0)
@@ -231,8 +230,7 @@ class Gen3:
                               physicsClientId=self.client)
         self._grip.target = opening
         self._cmd = TwistCommand.zero()
-        self._target_pos, quat = self.ee_pose()
-        self._target_rot = Rotation.from_quat(quat)
+        self._target_pos, self._target_quat = self.ee_pose()
         p.setJointMotorControlArray(
             self.body, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 7,
             forces=self._effort.tolist(), physicsClientId=self.client,
@@ -257,8 +255,7 @@ class Gen3:
         capped = self.cap(cmd)
         moving = lambda c: bool(np.any(c.linear) or np.any(c.angular))  # noqa: E731
         if moving(self._cmd) and not moving(capped):
-            self._target_pos, quat = self.ee_pose()
-            self._target_rot = Rotation.from_quat(quat)
+            self._target_pos, self._target_quat = self.ee_pose()
         self._cmd = capped
 
     @property
@@ -282,25 +279,27 @@ class Gen3:
         g = self.gains
         cmd = self._cmd
         pos, quat = self.ee_pose()
-        rot = Rotation.from_quat(quat)
+        rot = quaternions.to_matrix(quat)
         # integrate the target with the command, then drag it along if the tool lags behind
         self._target_pos = self._target_pos + cmd.linear * self.dt
-        self._target_rot = self._target_rot * Rotation.from_rotvec(cmd.angular * self.dt)
+        self._target_quat = quaternions.multiply(
+            self._target_quat, quaternions.from_rotvec(cmd.angular * self.dt))
         err_p = self._target_pos - pos
         n = np.linalg.norm(err_p)
         if n > g.max_position_error_m:
             err_p *= g.max_position_error_m / n
             self._target_pos = pos + err_p
-        err_r = (self._target_rot * rot.inv()).as_rotvec()
+        err_r = quaternions.to_rotvec(
+            quaternions.multiply(self._target_quat, quaternions.conjugate(quat)))
         n = np.linalg.norm(err_r)
         if n > g.max_orientation_error_rad:
             err_r *= g.max_orientation_error_rad / n
-            self._target_rot = Rotation.from_rotvec(err_r) * rot
+            self._target_quat = quaternions.multiply(quaternions.from_rotvec(err_r), quat)
         # command + pull, clipped again so catching up after a lag never exceeds the caps
         lin_caps, ang_caps = np.array(self.limits.linear), np.array(self.limits.angular)
         v_lin = np.clip(cmd.linear + g.position_gain * err_p, -lin_caps, lin_caps)
-        w_tool = np.clip(cmd.angular + g.orientation_gain * rot.inv().apply(err_r), -ang_caps, ang_caps)
-        v = np.concatenate([v_lin, rot.apply(w_tool)])
+        w_tool = np.clip(cmd.angular + g.orientation_gain * (rot.T @ err_r), -ang_caps, ang_caps)
+        v = np.concatenate([v_lin, rot @ w_tool])
         q = self.joint_positions()
         jac = self._jacobian(q)
         qdot_task = self._position_first(jac, v, 1.0 / self._limit_weights(q))

@@ -15,6 +15,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial.transform import Rotation
 
+from hitl_study.sim import quaternions
 from hitl_study.sim.world import TABLE_CENTER_XY, TABLE_SIZE, World
 
 PHASE_NAMES = ("approach", "grasp", "lift", "transport", "orient", "insert", "place", "release")
@@ -129,13 +130,13 @@ def nearest_symmetric_yaw(yaw: float, period: float, reference: float = np.pi / 
 
 def tilt_deg(quaternion) -> float:
     """Angle between an object's local z axis and the base z axis, degrees."""
-    z = Rotation.from_quat(quaternion).apply([0.0, 0.0, 1.0])
+    z = quaternions.to_matrix(np.asarray(quaternion, dtype=float))[:, 2]
     return float(np.degrees(np.arccos(np.clip(z[2], -1.0, 1.0))))
 
 
 def yaw_of(quaternion) -> float:
     """Heading of the local x axis in the base xy plane, rad."""
-    x = Rotation.from_quat(quaternion).apply([1.0, 0.0, 0.0])
+    x = quaternions.to_matrix(np.asarray(quaternion, dtype=float))[:, 0]
     return float(np.arctan2(x[1], x[0]))
 
 
