@@ -53,3 +53,53 @@ def synthetic_demos(
     path = make_synthetic_demonstrations(out, n_episodes=episodes, steps_per_episode=steps,
                                          points_per_step=points, seed=seed, overwrite=overwrite)
     Console().print(f"wrote {path} ({episodes} episodes x {steps} steps)")
+
+
+@app.command("record-demos")
+def record_demos(
+    task: str = typer.Argument(..., help="Task to demonstrate (hitl-study tasks lists them)."),
+    episodes: int = typer.Option(3, "--episodes", min=1, help="Successful episodes to keep."),
+    out: Path = typer.Option(..., "--out", help="Dataset directory to write (.zarr)."),
+    input_: str = typer.Option("simulated", "--input", help="simulated (scripted demonstrator) or gamepad."),
+    seed: int = typer.Option(0, "--seed", help="First layout seed; S, S+1, ... are tried."),
+    frames: int = typer.Option(256, "--frames", min=2, help="Stored steps per episode (256 HITL-D, 1024 HGD)."),
+    max_attempts: int | None = typer.Option(None, "--max-attempts", help="Seeds to try (default 10 x episodes)."),
+    keep_failed: bool = typer.Option(False, "--keep-failed", help="Fill up with the longest failed attempts."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing dataset."),
+) -> None:
+    """Record demonstrations (two passes: run, then replay rendering only the stored frames)."""
+    from hitl_study.operators.recording import record_demonstrations
+
+    result = record_demonstrations(task, out, episodes, seed=seed, frames=frames, source=input_,
+                                   max_attempts=max_attempts, keep_failed=keep_failed, overwrite=overwrite)
+    console = Console()
+    for e in result.episodes:
+        note = "" if e.success else " (failed attempt, kept up to its first reset)"
+        console.print(f"seed {e.seed}: {e.ticks} ticks ({e.time_s:.1f} s), {len(e.frames)} frames stored{note}")
+    if result.rejected:
+        console.print("failed seeds (not kept): " + ", ".join(f"{r['seed']} ({r['reason']})"
+                                                           for r in result.rejected))
+    console.print(f"wrote {result.path} ({len(result.episodes)} episodes) in {result.wall_s:.1f} s; "
+                  "every replay matched its first pass")
+
+
+@app.command("train-all")
+def train_all_command(
+    out: Path = typer.Option(Path("policies"), "--out", help="Folder of the checkpoints."),
+    episodes: int = typer.Option(3, "--episodes", min=1, help="Training episodes per task (+1 held out)."),
+    steps: int = typer.Option(1500, "--steps", min=1, help="Optimiser steps per policy."),
+    time_budget_s: float = typer.Option(150.0, "--time-budget-s", help="Wall-clock cap per training run."),
+    methods: str = typer.Option("hitl_d", "--methods", help="Comma-separated: hitl_d, hitl_hgd."),
+    tasks: str = typer.Option("unstack,screwdriver,shape_match", "--tasks", help="Comma-separated tasks."),
+    frames: int | None = typer.Option(None, "--frames", help="Stored frames per episode (default per method)."),
+    held_out: bool = typer.Option(True, "--held-out/--no-held-out", help="Record one episode to test on."),
+    force: bool = typer.Option(False, "--force", help="Retrain policies that exist."),
+) -> None:
+    """Record demonstrations and train the fast policies a protocol needs (stage 1: hitl_d x 3 tasks)."""
+    from hitl_study.operators.train_all import train_all
+
+    console = Console()
+    train_all(out, methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+              tasks=tuple(t.strip() for t in tasks.split(",") if t.strip()), episodes=episodes,
+              held_out=held_out, steps=steps, time_budget_s=time_budget_s, frames=frames, force=force,
+              log=console.print)

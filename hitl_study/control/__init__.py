@@ -23,12 +23,19 @@ from hitl_study.control.shared import (
     orientation_error,
     orientation_law,
 )
+from hitl_study.control.policy_shared import (
+    HitlDController,
+    HitlHgdController,
+    PolicySharedConfig,
+    PolicySharedController,
+)
 from hitl_study.control.six_dof import SixDofConfig, SixDofController
 from hitl_study.control.sources import FixedOrientation, HoldOrientation, OrientationSource
 
 __all__ = [
     "ANGULAR_CAP", "DOFS", "LINEAR_CAP", "CartesianConfig", "CartesianController", "Controller",
-    "ControllerConfig", "FixedOrientation", "HoldOrientation", "OrientationSource",
+    "ControllerConfig", "FixedOrientation", "HitlDController", "HitlHgdController",
+    "PolicySharedConfig", "PolicySharedController", "HoldOrientation", "OrientationSource",
     "PointAndGoConfig", "PointAndGoController", "SharedOrientationConfig",
     "SharedOrientationController", "SixDofConfig", "SixDofController", "describe_controllers",
     "make_controller", "orientation_error", "orientation_law", "param",

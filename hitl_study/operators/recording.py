@@ -1,0 +1,388 @@
+"""Recording demonstrations for the diffusion policies (``hitl-study record-demos``).
+
+Rendering every control tick is too slow here (~26 ms at 160x120), so an episode is recorded in
+two passes over the same deterministic simulation: pass 1 runs it without the camera to learn
+its length T, ``frames`` evenly spaced ticks are chosen, and pass 2 replays it (same layout and
+demonstrator seeds, or the same logged pad readings) rendering only at those ticks. The replay
+must reproduce pass 1's end-effector positions exactly; otherwise recording fails loudly.
+
+The dataset is the zarr format of :mod:`hitl_study.policy.dataset` (docs/policy.md): camera-frame
+xyz+rgb padded with NaN rows to ``width * height`` points, per-point labels of the gripper,
+forearm marker and task objects, centroids per prompt (camera frame), end-effector pose, gripper
+opening and joint positions, with ``camera_to_base`` and the provenance.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from hitl_study.control.base import make_controller
+from hitl_study.control.scene_observation import (
+    camera_to_base,
+    centroids_from_masks,
+    policy_prompts,
+    prompt_key,
+    prompt_masks,
+)
+from hitl_study.devices.base import DeviceState, InputDevice
+from hitl_study.errors import UserInputError
+from hitl_study.operators.demonstrator import DEMONSTRATOR_CONTROLLER, record_episode
+from hitl_study.policy.dataset import DemonstrationEpisode, write_demonstrations
+from hitl_study.sim.camera import CameraConfig
+from hitl_study.sim.scene import TaskScene
+
+SOURCES = ("simulated", "gamepad")
+DEFAULT_FRAMES = {"hitl_d": 256, "hitl_hgd": 1024}
+# 160x120 gives ~15.7k points of which all lie in HITL-D's crop box (>= 2048 needed) and renders
+# in ~26 ms; 320x240 would store 4x the rows for the same 2048 sampled points.
+RECORD_CAMERA = CameraConfig(width=160, height=120)
+ATTEMPTS_PER_EPISODE = 10
+
+
+@dataclass
+class RecordedEpisode:
+    """What one kept episode was: layout ``seed``, ``demonstrator_seed``, ``ticks`` (T of pass 1)
+    and the stored ``frames`` (tick indices)."""
+
+    seed: int
+    demonstrator_seed: int | None
+    ticks: int
+    frames: list[int]
+    time_s: float
+    success: bool = True
+
+
+@dataclass
+class RecordingResult:
+    """Result of :func:`record_demonstrations`.
+
+    Attributes
+    ----------
+    path : Path
+        The dataset written.
+    episodes : list of RecordedEpisode
+        Kept (successful) episodes.
+    rejected : list of dict
+        Tried seeds that failed: ``seed`` and ``reason``.
+    wall_s : float
+    """
+
+    path: Path
+    episodes: list[RecordedEpisode] = field(default_factory=list)
+    rejected: list[dict] = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def choose_frames(ticks: int, frames: int) -> np.ndarray:
+    """``frames`` evenly spaced tick indices of a ``ticks``-long episode, first and last included
+    (all ticks when the episode is shorter)."""
+    if ticks <= frames:
+        return np.arange(ticks)
+    return np.unique(np.round(np.linspace(0, ticks - 1, frames)).astype(int))
+
+
+class _Capture:
+    """``on_step`` callback of pass 2: renders and stores the chosen ticks."""
+
+    def __init__(self, scene: TaskScene, ticks: np.ndarray) -> None:
+        self.scene = scene
+        self.chosen = set(int(t) for t in ticks)
+        self.prompts = policy_prompts(scene)
+        self.n_rows = scene.camera.config.width * scene.camera.config.height
+        self.tick = 0
+        self.positions: list[np.ndarray] = []
+        self.rows: dict[str, list] = {k: [] for k in ("cloud", "labels", "pos", "quat", "grip", "joints")}
+        self.centroids: dict[str, list] = {prompt_key(p): [] for p in self.prompts}
+        self.on_frame: Callable[[], None] | None = None
+
+    def __call__(self, scene: TaskScene, step) -> None:  # noqa: ANN001 - a DemoStep
+        self.positions.append(np.asarray(step.ee_position, dtype=float))
+        if self.tick in self.chosen:
+            self._store(step)
+        self.tick += 1
+
+    def _store(self, step) -> None:  # noqa: ANN001 - a DemoStep
+        cloud = self.scene.point_cloud(in_base=False)
+        masks = prompt_masks(self.scene, cloud, self.prompts)
+        padded = np.full((self.n_rows, 6), np.nan, dtype=np.float32)
+        padded[:len(cloud)] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
+        labels = np.zeros(self.n_rows, dtype=np.int16)
+        for label, prompt in enumerate(self.prompts, start=1):
+            labels[:len(cloud)][masks[prompt]] = label
+        for key, centroid in centroids_from_masks(cloud, masks).items():
+            self.centroids[key].append(centroid)
+        state = self.scene.robot_state()
+        r = self.rows
+        r["cloud"].append(padded)
+        r["labels"].append(labels)
+        r["pos"].append(step.ee_position)
+        r["quat"].append(step.ee_quaternion)
+        r["grip"].append(step.gripper_opening)
+        r["joints"].append(state.joint_positions)
+        if self.on_frame is not None:
+            self.on_frame()
+
+    def episode(self) -> DemonstrationEpisode:
+        r = self.rows
+        return DemonstrationEpisode(
+            point_cloud=np.stack(r["cloud"]), ee_position=np.asarray(r["pos"], dtype=np.float32),
+            ee_quaternion=np.asarray(r["quat"], dtype=np.float32),
+            gripper=np.asarray(r["grip"], dtype=np.float32),
+            joint_positions=np.asarray(r["joints"], dtype=np.float32),
+            centroids={k: np.asarray(v, dtype=np.float32) for k, v in self.centroids.items()},
+            point_labels=np.stack(r["labels"]))
+
+
+def check_replay(first: np.ndarray, replay: np.ndarray, seed: int) -> None:
+    """Raise ``RuntimeError`` unless pass 2 reproduced pass 1's end-effector positions exactly."""
+    if first.shape != replay.shape or not np.array_equal(first, replay):
+        n = min(len(first), len(replay))
+        diff = np.abs(first[:n] - replay[:n]).max() if n else float("nan")
+        raise RuntimeError(
+            f"replay of seed {seed} diverged from pass 1 ({len(first)} vs {len(replay)} ticks, "
+            f"max |dp| {diff:.3g} m): the simulation is not deterministic, nothing was written")
+
+
+# ----------------------------------------------------------------------------- gamepad
+def drive_with_device(scene: TaskScene, seed: int, readings: Iterator[DeviceState] | InputDevice,
+                      timeout_s: float = 120.0, realtime: bool = False,
+                      on_step: Callable | None = None) -> tuple[list[DeviceState], bool, list[np.ndarray]]:
+    """A person (or logged readings) drives the ``six_dof`` controller on layout ``seed``.
+
+    Parameters
+    ----------
+    scene : TaskScene
+        Reset to ``seed`` first.
+    seed : int
+    readings : InputDevice or iterator of DeviceState
+        A started device (read once per tick) or logged readings (replay); ends at success,
+        a required reset, the timeout or the end of the readings.
+    timeout_s : float
+    realtime : bool
+        Pace ticks to the wall clock (a person at the pad).
+    on_step : callable, optional
+        ``on_step(scene, step)`` with a :class:`~hitl_study.operators.demonstrator.DemoStep`-like
+        record before each command is applied.
+
+    Returns
+    -------
+    readings : list of DeviceState
+        The readings used, one per tick (replay them for pass 2).
+    success : bool
+    positions : list of ndarray
+        End-effector position before each tick.
+    """
+    from hitl_study.operators.demonstrator import DemoStep
+
+    controller = make_controller(DEMONSTRATOR_CONTROLLER)
+    scene.reset(seed)
+    controller.reset()
+    hz = scene.world.control_hz
+    used: list[DeviceState] = []
+    positions: list[np.ndarray] = []
+    source = iter(readings) if not isinstance(readings, InputDevice) else None
+    start = time.perf_counter()
+    for tick in range(int(round(timeout_s * hz))):
+        if source is None:
+            device = readings.read()
+        else:
+            device = next(source, None)
+            if device is None:
+                return used, False, positions
+        state = scene.robot_state()
+        cmd = controller.step(device, state)
+        used.append(device)
+        positions.append(np.asarray(state.ee_position, dtype=float))
+        if on_step is not None:
+            on_step(scene, DemoStep(tick / hz, state.ee_position, state.ee_quaternion,
+                                    state.gripper_opening, np.asarray(cmd.linear),
+                                    np.asarray(cmd.angular), float(cmd.gripper), dict(device.axes)))
+        scene.step(cmd)
+        status = scene.status()
+        if status.success:
+            return used, True, positions
+        if status.required_reset:
+            return used, False, positions
+        if realtime:
+            time.sleep(max(0.0, start + (tick + 1) / hz - time.perf_counter()))
+    return used, False, positions
+
+
+def open_gamepad(mapping: str = "xbox360") -> InputDevice:
+    """The Xbox 360 pad; ``UserInputError("not available here: no joystick")`` without one."""
+    from hitl_study.devices.gamepad import GamepadDevice
+
+    try:
+        return GamepadDevice(mapping).start()
+    except UserInputError as exc:
+        raise UserInputError(f"--input gamepad not available here: no joystick ({exc})") from None
+
+
+# ----------------------------------------------------------------------------- both sources
+def _simulated_pass2(scene: TaskScene, seed: int, first, frames: int, timeout_s: float,
+                     progress: Progress, job) -> tuple[DemonstrationEpisode, RecordedEpisode]:
+    """Replay a pass-1 episode rendering only its chosen frames; check it is the same episode."""
+    ticks = choose_frames(len(first.steps), frames)
+    capture = _Capture(scene, ticks)
+    progress.update(job, total=len(ticks), completed=0, description=f"seed {seed}: frames")
+    capture.on_frame = lambda: progress.advance(job)
+    replay = record_episode(scene, seed, seed, timeout_s, on_step=capture)
+    check_replay(np.asarray([s.ee_position for s in first.steps], dtype=float),
+                 np.asarray(capture.positions), seed)
+    if replay.success != first.success:
+        raise RuntimeError(f"replay of seed {seed} ended differently from pass 1")
+    return capture.episode(), RecordedEpisode(seed, seed, len(first.steps), ticks.tolist(), first.time_s,
+                                              first.success)
+
+
+def _gamepad_episode(scene: TaskScene, seed: int, frames: int, timeout_s: float, progress: Progress,
+                     job, device: InputDevice, realtime: bool
+                     ) -> tuple[DemonstrationEpisode | None, RecordedEpisode | None, str]:
+    progress.update(job, description=f"seed {seed}: your turn (full 6-DoF)")
+    readings, success, positions = drive_with_device(scene, seed, device, timeout_s, realtime)
+    if not success:
+        return None, None, "not completed"
+    ticks = choose_frames(len(readings), frames)
+    capture = _Capture(scene, ticks)
+    progress.update(job, total=len(ticks), completed=0, description=f"seed {seed}: frames")
+    capture.on_frame = lambda: progress.advance(job)
+    _, replay_success, _ = drive_with_device(scene, seed, iter(readings), timeout_s, on_step=capture)
+    check_replay(np.asarray(positions), np.asarray(capture.positions), seed)
+    if not replay_success:
+        raise RuntimeError(f"replay of seed {seed} did not succeed although pass 1 did")
+    return capture.episode(), RecordedEpisode(seed, None, len(readings), ticks.tolist(),
+                                              len(readings) / scene.world.control_hz), ""
+
+
+def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed: int = 0,
+                          frames: int = DEFAULT_FRAMES["hitl_d"], source: str = "simulated",
+                          max_attempts: int | None = None, timeout_s: float = 120.0,
+                          camera: CameraConfig = RECORD_CAMERA, device: InputDevice | None = None,
+                          realtime: bool = True, keep_failed: bool = False, overwrite: bool = False,
+                          show_progress: bool = True) -> RecordingResult:
+    """Record ``episodes`` successful demonstrations of ``task`` into a zarr dataset.
+
+    Parameters
+    ----------
+    task : str
+        Registered task name.
+    out : str or Path
+        Dataset directory (``.zarr``).
+    episodes : int
+        Successful episodes wanted.
+    seed : int
+        First layout seed; seeds ``seed, seed + 1, ...`` are tried (the scripted demonstrator's
+        draw uses the same seed) until ``episodes`` succeed or ``max_attempts`` seeds were tried.
+    frames : int
+        Stored steps per episode, evenly spaced (256 HITL-D, 1024 HGD as the thesis).
+    source : {"simulated", "gamepad"}
+        The scripted demonstrator, or a person on the Xbox 360 pad (``six_dof`` controller).
+    max_attempts : int, optional
+        Default ``10 * episodes``.
+    timeout_s : float
+        Per episode.
+    camera : CameraConfig
+        Recording camera (default 160x120, ~15.7k points).
+    device : InputDevice, optional
+        The pad for ``source="gamepad"`` (default: the connected Xbox 360 pad).
+    realtime : bool
+        Gamepad: pace the first pass to the wall clock.
+    keep_failed : bool
+        Simulated: when fewer than ``episodes`` succeed within ``max_attempts``, fill up with the
+        longest failed attempts (up to their first required reset); provenance lists them.
+    overwrite : bool
+    show_progress : bool
+
+    Returns
+    -------
+    RecordingResult
+
+    Raises
+    ------
+    UserInputError
+        Unknown source, bad counts, no joystick, or fewer successful episodes than asked within
+        ``max_attempts`` (nothing is written then).
+    RuntimeError
+        A replay diverged from its first pass.
+    """
+    if source not in SOURCES:
+        raise UserInputError(f"--input {source!r}: expected one of {', '.join(SOURCES)}")
+    if episodes < 1 or frames < 2:
+        raise UserInputError(f"--episodes {episodes} / --frames {frames}: expected >= 1 and >= 2")
+    out = Path(out)
+    if out.exists() and not overwrite:
+        raise UserInputError(f"{out} exists; pass --overwrite to replace it")
+    max_attempts = max_attempts or ATTEMPTS_PER_EPISODE * episodes
+    if source == "gamepad" and device is None:
+        device = open_gamepad()
+    start = time.perf_counter()
+    result = RecordingResult(out)
+    kept: list[DemonstrationEpisode] = []
+    failed: list[tuple] = []  # (ticks, seed, pass-1 episode) of the simulated failures
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    scene = TaskScene(task, seed=seed, camera=camera)
+    try:
+        with Progress(*columns, disable=not show_progress) as progress:
+            overall = progress.add_task(f"{task}: episodes", total=episodes)
+            job = progress.add_task("", total=None)
+            for attempt in range(max_attempts):
+                if len(kept) == episodes:
+                    break
+                s = seed + attempt
+                progress.update(job, total=None, completed=0, description=f"seed {s}: pass 1")
+                if source == "simulated":
+                    first = record_episode(scene, s, s, timeout_s)
+                    if first.success:
+                        data, info = _simulated_pass2(scene, s, first, frames, timeout_s, progress, job)
+                    else:
+                        data, info, reason = None, None, first.required_reset or "timeout"
+                        failed.append((len(first.steps), s, first))
+                else:
+                    data, info, reason = _gamepad_episode(scene, s, frames, timeout_s, progress, job,
+                                                          device, realtime)
+                if data is None:
+                    result.rejected.append({"seed": s, "reason": reason})
+                    continue
+                kept.append(data)
+                result.episodes.append(info)
+                progress.advance(overall)
+            if len(kept) < episodes and keep_failed:
+                # the longest clean prefixes of failed attempts: their orientations are still the
+                # demonstrator's up to where it got stuck
+                for _, s, first in sorted(failed, key=lambda f: -f[0])[:episodes - len(kept)]:
+                    data, info = _simulated_pass2(scene, s, first, frames, timeout_s, progress, job)
+                    kept.append(data)
+                    result.episodes.append(info)
+                    progress.advance(overall)
+        camera_pose = camera_to_base(scene)
+        prompts = policy_prompts(scene)
+        objects = tuple(prompt_key(p) for p in scene.task.object_names())
+        control_hz = float(scene.world.control_hz)
+    finally:
+        scene.close()
+        if source == "gamepad" and device is not None:
+            device.stop()
+    if len(kept) < episodes:
+        raise UserInputError(
+            f"{task}: only {len(kept)} of {episodes} episodes succeeded in {max_attempts} seeds "
+            f"({seed}..{seed + max_attempts - 1}); raise --episodes' cap or try another --seed")
+    provenance = {
+        "task": task, "seed": seed, "source": source, "frames": frames,
+        "seeds": [e.seed for e in result.episodes],
+        "failed_kept": [e.seed for e in result.episodes if not e.success],
+        "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
+        "ticks": [e.ticks for e in result.episodes], "rejected": result.rejected,
+        "camera": {"width": camera.width, "height": camera.height},
+        "control_hz": control_hz,
+    }
+    write_demonstrations(out, kept, provenance, task_objects=objects,
+                         point_label_prompts={i: prompt_key(p) for i, p in enumerate(prompts, start=1)},
+                         camera_to_base=camera_pose, overwrite=overwrite)
+    result.wall_s = time.perf_counter() - start
+    return result
