@@ -50,6 +50,12 @@ class PolicySharedConfig(SharedOrientationConfig):
     policy_hz: float = param(10.0, "policy queries per second of simulated time", gt=0.0)
     threads: int = param(1, "torch threads for inference (1 is fastest at batch 1)", ge=1)
 
+    def validate(self) -> None:
+        super().validate()
+        if self.source != "hold" or self.target_quaternion is not None:
+            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
+                                 "the policy is the orientation source")
+
 
 def resolve_checkpoint(config: PolicySharedConfig, method: str, task: str) -> Path:
     """The checkpoint file a controller uses for ``task``.
