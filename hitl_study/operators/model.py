@@ -120,7 +120,8 @@ def rotated_state(state: RobotState, tool_rotvec: np.ndarray) -> RobotState:
 
 
 def solve_deflections(model: ModeModel, desired: np.ndarray, limit: float,
-                      fixed: dict[int, float] | None = None) -> np.ndarray:
+                      fixed: dict[int, float] | None = None,
+                      blocked: dict[int, float] | None = None) -> np.ndarray:
     """Deflections whose predicted twist best matches ``desired`` (comparison units), bounded.
 
     Parameters
@@ -132,6 +133,9 @@ def solve_deflections(model: ModeModel, desired: np.ndarray, limit: float,
         Largest deflection magnitude (the participant's saturation).
     fixed : dict, optional
         Axis index -> deflection decided elsewhere (steering).
+    blocked : dict, optional
+        Axis index -> sign (+1 / -1) of a direction the participant no longer pushes (the robot
+        did not follow it); the axis may still move the other way.
 
     Returns
     -------
@@ -148,8 +152,14 @@ def solve_deflections(model: ModeModel, desired: np.ndarray, limit: float,
         u[j] = value
         target -= matrix[:, j] * value
     if free:
-        result = lsq_linear(matrix[:, free], target, bounds=(-limit, limit))
-        u[free] = result.x
+        blocked = blocked or {}
+        lo = np.array([0.0 if blocked.get(j, 0) < 0 else -limit for j in free])
+        hi = np.array([0.0 if blocked.get(j, 0) > 0 else limit for j in free])
+        movable = hi > lo
+        if movable.any():
+            cols = [j for j, m in zip(free, movable) if m]
+            result = lsq_linear(matrix[:, cols], target, bounds=(lo[movable], hi[movable]))
+            u[cols] = result.x
     return u
 
 

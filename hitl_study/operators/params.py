@@ -51,6 +51,9 @@ class ParticipantParams:
         SD (in scale points of a 7-point item) of form answers around the experience-based value.
     answer_bias : float
         Leniency: a constant shift of every form answer (points of a 7-point item).
+    stall_window_s : float
+        How long the participant watches the robot not following a command (at a joint limit,
+        say) before giving up on that way of moving and trying another.
     """
 
     skill: float
@@ -70,6 +73,7 @@ class ParticipantParams:
     stuck_after_s: float
     answer_noise: float
     answer_bias: float
+    stall_window_s: float = 1.2
 
     def as_dict(self) -> dict[str, float]:
         """Field name -> value (for provenance and reports)."""
@@ -130,4 +134,6 @@ def draw_participant(seed: int, expert: bool = False) -> ParticipantParams:
         stuck_after_s=lerp(14.0, 20.0),
         answer_noise=float(rng.uniform(0.3, 0.7)),
         answer_bias=float(rng.normal(0.0, 0.4)),
+        # drawn last so that adding it left the earlier draws unchanged
+        stall_window_s=lerp(1.6, 0.8),
     )

@@ -11,6 +11,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import lsq_linear
 from scipy.spatial.transform import Rotation
 
 from hitl_study.control.base import Controller
@@ -46,11 +47,18 @@ _DONE, _SWITCH = 0.8, 1.0  # reducible error (in phase tolerances) below which a
 
 @dataclass
 class _Command:
-    """A held command: axis values, until ``until_s``; then idle until ``wait_until_s``."""
+    """A held command: axis values, until ``until_s``; then idle until ``wait_until_s``.
+
+    ``predicted`` is the twist the participant expects from it (comparison units, see
+    :attr:`~hitl_study.operators.model.ModeModel.matrix`), ``signs`` the direction pushed per axis
+    index of the mode.
+    """
 
     axes: dict
     until_s: float
     wait_until_s: float
+    predicted: np.ndarray
+    signs: dict
 
 
 def phase_errors(phase: Phase, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +136,11 @@ class SimulatedParticipant:
         self._best_error = np.inf
         self._last_progress = self.t
         self._phases_done = 0
+        self._seen: deque = deque()  # (t, position, rotation) as perceived
+        self._predicted: deque = deque()  # (t, predicted twist in comparison units)
+        self._blocked: dict[tuple[int, int], float] = {}  # (mode, axis) -> blocked until t
+        self._backoff: _Command | None = None
+        self._last_mode: int | None = None
         self.wants_reset = False
 
     def take_events(self) -> list[tuple[str, dict]]:
@@ -179,6 +192,55 @@ class SimulatedParticipant:
         self._last_progress = self.t
         self._best_error = np.inf
 
+    # ------------------------------------------------------------------ noticing a robot that does not follow
+    def _watch(self, state: RobotState) -> None:
+        mode = self.controller.mode
+        if mode != self._last_mode:  # another mode (or the arm elsewhere): judge afresh
+            self._last_mode = mode
+            self._blocked.clear()
+            self._predicted.clear()
+            self._seen.clear()
+        self._seen.append((self.t, np.asarray(state.ee_position, dtype=float),
+                           Rotation.from_quat(state.ee_quaternion)))
+        horizon = self.t - self.params.stall_window_s - self.params.reaction_time_s - 0.5
+        while self._seen and self._seen[0][0] < horizon:
+            self._seen.popleft()
+        while self._predicted and self._predicted[0][0] < horizon:
+            self._predicted.popleft()
+
+    def _stalled(self) -> bool:
+        """The robot did much less than the commands of the last window should have done.
+
+        What is seen now shows the commands of one reaction time ago, so the window of seen motion
+        is compared with the commands one reaction time earlier.
+        """
+        p, t = self.params, self.t
+        window, lag = p.stall_window_s, p.reaction_time_s
+        if not self._seen or self._seen[0][0] > t - window:
+            return False
+        expected = sum((pred for ts, pred in self._predicted if t - lag - window <= ts < t - lag),
+                       np.zeros(6)) * self.dt
+        size = float(np.linalg.norm(expected))
+        if size < 1.5:  # too little commanded to tell (1.5 cm / 7.5 deg)
+            return False
+        t0, p0, r0 = next(item for item in self._seen if item[0] >= t - window)
+        _, p1, r1 = self._seen[-1]
+        actual = np.concatenate([(p1 - p0) / POSITION_SCALE_M,
+                                 (r0.inv() * r1).as_rotvec() / ROTATION_SCALE_RAD])
+        return float(actual @ expected) / size**2 < 0.3
+
+    def _on_stall(self) -> None:
+        """Stop pushing the ways of the last command (for a while)."""
+        cmd = self._command
+        mode = self.controller.mode
+        if cmd is not None:
+            for j, sign in cmd.signs.items():
+                self._blocked[(mode, j)] = sign
+        self.events.append(("no_response", {"mode": mode, "axes": dict(cmd.axes) if cmd else {}}))
+        self._command = None
+        self._predicted.clear()
+        self._seen.clear()
+
     # ------------------------------------------------------------------ acting
     def act(self, state: RobotState, plan: list[Phase]) -> DeviceState:
         """One control tick: what the participant does with the device.
@@ -209,6 +271,7 @@ class SimulatedParticipant:
 
     def _decide(self, state: RobotState, plan: list[Phase]) -> DeviceState:
         p, t = self.params, self.t
+        self._watch(state)
         if self._switch_at is not None:
             if t < self._switch_at:  # the switch cost: deciding, finding the button
                 return self._emit({}, {})
@@ -224,7 +287,8 @@ class SimulatedParticipant:
             return self._emit({}, {})
         phase = self._current(state, plan)
         if phase is None:
-            return self._emit({}, {})
+            # nothing left to do but the object is still in the hand (placed): let go
+            return self._emit({}, {BUTTON_GRIPPER_OPEN: True} if state.grasped_object else {})
         held = state.grasped_object
         if self._slip_at is not None and t >= self._slip_at:
             self._slip_at = None
@@ -264,8 +328,17 @@ class SimulatedParticipant:
             if self.rng.random() < self.params.drop_probability:
                 self._slip_at = self.t + self.rng.uniform(1.0, 4.0)
         self._advance(plan)
+        following = self._phase_of(plan, self._key)
+        if following is not None and following.gripper == "open" and state.grasped_object:
+            # put down where it is: let go here rather than re-aim at a recomputed spot
+            self._gripper = ("open", self.t, following)
+            return self._emit({}, {BUTTON_GRIPPER_OPEN: True})
         self._pause_until = self.t + self.params.reaction_time_s  # see it is done, then go on
         return self._emit({}, {})
+
+    @staticmethod
+    def _phase_of(plan: list[Phase], key: tuple[str, str] | None) -> Phase | None:
+        return next((ph for ph in plan if (ph.name, ph.object) == key), None)
 
     def _operate_gripper(self, state: RobotState, plan: list[Phase], current: Phase) -> DeviceState:
         kind, since, phase = self._gripper
@@ -312,8 +385,8 @@ class SimulatedParticipant:
         translation axes again on the state turned a little by each rotating axis.
         """
         lin_axes = np.linalg.norm(model.linear[:2], axis=0) > 1e-6
-        if not lin_axes.any():
-            return None
+        if not lin_axes.any() or np.linalg.matrix_rank(model.linear[:2], tol=1e-6) >= 2:
+            return None  # nothing drives horizontally, or the stick drives any horizontal way
 
         def alignment(m: ModeModel) -> float:
             cols = m.linear[:2, lin_axes]
@@ -336,16 +409,29 @@ class SimulatedParticipant:
                     best = (int(j), signed, abs(plus - minus))
         return None if best is None else (best[0], best[1])
 
-    def _reducible(self, model: ModeModel, e: np.ndarray, scale: np.ndarray, steer: bool) -> float:
-        """How much of the error (in phase tolerances) the mode's axes can take away."""
+    def _reducible(self, model: ModeModel, e: np.ndarray, scale: np.ndarray, steer: bool,
+                   blocked: dict | None = None) -> float:
+        """How much of the error (in phase tolerances) the mode's axes can take away.
+
+        Axes' blocked directions (``blocked``: axis index -> sign) are left out.
+        """
+        blocked = blocked or {}
         cols = np.vstack([model.linear, model.angular]) / scale[:, None]
+        big = 1e6
+        lo = np.array([0.0 if blocked.get(j, 0) < 0 else -big for j in range(cols.shape[1])])
+        hi = np.array([0.0 if blocked.get(j, 0) > 0 else big for j in range(cols.shape[1])])
         if steer:
             cols = np.hstack([cols, np.array([[1, 0], [0, 1], [0, 0], [0, 0], [0, 0], [0, 0]]) /
                               scale[:, None]])
-        cols = cols[:, np.linalg.norm(cols, axis=0) > 1e-9]
+            lo, hi = np.append(lo, [-big, -big]), np.append(hi, [big, big])
+        keep = (np.linalg.norm(cols, axis=0) > 1e-9) & (hi > lo)
+        cols, lo, hi = cols[:, keep], lo[keep], hi[keep]
         if cols.size == 0:
             return 0.0
-        coef, *_ = np.linalg.lstsq(cols, e, rcond=None)
+        if not blocked:
+            coef, *_ = np.linalg.lstsq(cols, e, rcond=None)
+        else:
+            coef = lsq_linear(cols, e, bounds=(lo, hi)).x
         return float(np.linalg.norm(cols @ coef))
 
     def _move(self, state: RobotState, phase: Phase, e_p: np.ndarray, e_r: np.ndarray,
@@ -355,19 +441,27 @@ class SimulatedParticipant:
         if phase.gripper == "open" and state.gripper_opening < 0.9 and state.grasped_object is None:
             grip = {BUTTON_GRIPPER_OPEN: True}
         cmd = self._command
+        if self._stalled():
+            self._on_stall()
+            cmd = None
         if cmd is not None and t < cmd.until_s:
+            self._predicted.append((t, cmd.predicted))
             return self._emit(cmd.axes, grip)
         if cmd is not None and t < cmd.wait_until_s:
             return self._emit({}, grip)
         models = self._models(state)
         mode = self.controller.mode
+        blocked = {j: sign for (m, j), sign in self._blocked.items() if m == mode}
         scale = np.array([tol_p] * 3 + [tol_r] * 3)
         e = np.concatenate([e_p, e_r]) / scale
         horizontal = np.array([e_p[0], e_p[1], 0.0])
-        far = np.linalg.norm(horizontal) > max(3 * tol_p, 0.02)
+        far = np.linalg.norm(horizontal) > tol_p
         e_h = horizontal / max(np.linalg.norm(horizontal), 1e-9)
         steer_now = self._steering(models[mode], state, e_h) if far else None
-        reducible = [self._reducible(m, e, scale, steer=(i == mode and steer_now is not None))
+        if steer_now is not None and blocked.get(steer_now[0]) == np.sign(steer_now[1]):
+            steer_now = None
+        reducible = [self._reducible(m, e, scale, steer=(i == mode and steer_now is not None),
+                                     blocked=blocked if i == mode else None)
                      for i, m in enumerate(models)]
         if len(models) > 1 and reducible[mode] < _DONE:
             others = [i for i in range(len(models)) if i != mode]
@@ -377,19 +471,32 @@ class SimulatedParticipant:
                 self._switch_at = t + p.switch_cost_s
                 return self._emit({}, grip)
         model = models[mode]
+        if blocked and reducible[mode] < _DONE:
+            # every way forward here is blocked and no other mode helps: back off from the limit
+            axes = {model.axes[j]: -0.5 * sign for j, sign in blocked.items()}
+            self._blocked = {}
+            self._command = None
+            self.events.append(("back_off", {"mode": mode}))
+            return self._emit(axes, grip)
         desired = np.concatenate([e_p / POSITION_SCALE_M, e_r / ROTATION_SCALE_RAD]) / p.time_constant_s
         fixed = {}
         if steer_now is not None:
             j, angle = steer_now
             fixed[j] = float(np.clip(angle / STEER_SATURATION_RAD, -1, 1)) * p.max_deflection
-        u = solve_deflections(model, desired, p.max_deflection, fixed)
+            # turn first, then go: driving on while far off course circles around the target
+            desired[:2] *= max(0.0, np.cos(angle)) ** 4
+        u = solve_deflections(model, desired, p.max_deflection, fixed, blocked)
         used = np.abs(u) > 1e-3
         noise = self.rng.normal(0.0, 1.0, u.shape) * (p.noise_gain * np.abs(u) + p.noise_floor)
         u = np.clip(u + noise * used, -1.0, 1.0)
         values = to_device_values(model, u)
         axes = {a: float(v) for a, v in zip(model.axes, values) if v != 0.0}
+        predicted = model.matrix @ u
+        signs = {j: float(np.sign(v)) for j, v in enumerate(u) if abs(v) > 0.05}
         if error < p.near_factor:  # close in: a short correction, then wait and look
-            self._command = _Command(axes, t + p.burst_s, t + p.burst_s + p.wait_s)
+            self._command = _Command(axes, t + p.burst_s, t + p.burst_s + p.wait_s, predicted, signs)
         else:
-            self._command = _Command(axes, t + p.decision_interval_s, t + p.decision_interval_s)
+            self._command = _Command(axes, t + p.decision_interval_s, t + p.decision_interval_s,
+                                     predicted, signs)
+        self._predicted.append((t, predicted))
         return self._emit(axes, grip)

@@ -1,0 +1,69 @@
+"""The participant's reactions, without the simulation: a robot that does not follow, a mode to switch.
+
+A hand-made robot state stands in for the arm so that what the robot does (nothing, or exactly what
+the controller asks) is fixed by the test.
+"""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.control import make_controller
+from hitl_study.operators.params import draw_participant
+from hitl_study.operators.participant import SimulatedParticipant
+from hitl_study.sim.state import RobotState
+from hitl_study.sim.tasks.base import Phase
+
+DOWN = Rotation.from_euler("x", np.pi)
+HZ = 30.0
+
+
+def _state(position, rotation=DOWN, t=0.0):
+    return RobotState(np.asarray(position, float), rotation.as_quat(), np.zeros(7), np.zeros(7),
+                      1.0, t)
+
+
+def _participant(method, seed=3):
+    controller = make_controller(method)
+    participant = SimulatedParticipant(draw_participant(seed), seed=seed, control_hz=HZ)
+    participant.begin_block(controller)
+    return participant, controller
+
+
+def test_a_robot_that_does_not_move_is_noticed_and_the_push_stops():
+    participant, controller = _participant("cartesian")
+    start = np.array([0.5, 0.0, 0.2])
+    plan = [Phase("transport", "cube", start + [0.15, 0.0, 0.0], DOWN.as_quat(), None, 0.01, 10.0)]
+    pushes, noticed_at, after = [], None, []
+    for k in range(int(6 * HZ)):
+        state = _state(start, t=k / HZ)  # the arm is stuck: it never moves
+        device = participant.act(state, plan)
+        controller.step(device, state)
+        events = [kind for kind, _ in participant.take_events()]
+        if noticed_at is None:
+            pushes.append(device.axis("y"))
+            if "no_response" in events:
+                noticed_at = k / HZ
+        else:
+            after.append(device.axis("y"))
+    p = participant.params
+    assert max(pushes) > 0.5  # stick forward: +x in the translation mode
+    assert noticed_at is not None
+    assert noticed_at < p.reaction_time_s + p.stall_window_s + 1.0
+    assert min(after) < 0.0  # it backs off the way it could not go ...
+    assert not participant.wants_reset  # ... and is not yet asking for a reset
+
+
+def test_point_and_go_participant_switches_to_orient_for_a_pitch_it_cannot_make_by_driving():
+    participant, controller = _participant("point_and_go")
+    position = np.array([0.5, 0.0, 0.25])
+    target = DOWN * Rotation.from_euler("x", np.radians(50.0))
+    plan = [Phase("orient", "tool", position, target.as_quat(), None, 0.01, 10.0)]
+    rotation = DOWN
+    dt = 1.0 / HZ
+    for k in range(int(8 * HZ)):
+        state = _state(position, rotation, t=k * dt)
+        cmd = controller.step(participant.act(state, plan), state)
+        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)  # an ideal arm
+    assert controller.mode_switches >= 1
+    error = np.degrees((rotation.inv() * target).magnitude())
+    assert error < 12.0, error
