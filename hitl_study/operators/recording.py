@@ -34,14 +34,14 @@ from hitl_study.devices.base import DeviceState, InputDevice
 from hitl_study.errors import UserInputError
 from hitl_study.operators.demonstrator import DEMONSTRATOR_CONTROLLER, record_episode
 from hitl_study.policy.dataset import DemonstrationEpisode, write_demonstrations
-from hitl_study.sim.camera import CameraConfig
+from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
 from hitl_study.sim.scene import TaskScene
 
 SOURCES = ("simulated", "gamepad")
 DEFAULT_FRAMES = {"hitl_d": 256, "hitl_hgd": 1024}
 # 160x120 gives ~15.7k points of which all lie in HITL-D's crop box (>= 2048 needed) and renders
 # in ~26 ms; 320x240 would store 4x the rows for the same 2048 sampled points.
-RECORD_CAMERA = CameraConfig(width=160, height=120)
+RECORD_CAMERA = STUDY_CAMERA
 ATTEMPTS_PER_EPISODE = 10
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from hitl_study.control.base import Controller, make_controller
 from hitl_study.devices.base import DeviceState, InputDevice
+from hitl_study.sim.camera import STUDY_CAMERA
 from hitl_study.sim.scene import TaskScene
 from hitl_study.sim.state import RobotState
 from hitl_study.sim.tasks.base import Phase
@@ -141,6 +142,7 @@ class SimApparatus:
                     scene.close()
                 self.scenes.clear()
             self.scenes[key] = TaskScene(task.task, seed=0, region=self.region, gui=self.gui,
+                                         camera=STUDY_CAMERA,
                                          control_hz=self.control_hz, task_params=dict(task.params))
         self.scene = self.scenes[key]
         if self.controller is not None:
