@@ -1,7 +1,9 @@
-"""``make demo``: pilot the quick-demo protocol end to end, then export and analyse it.
+"""``make demo``: pilot the quick-demo protocol end to end with simulated participants.
 
-Runs simulated sessions into a fresh ``demo_output/data``, exports the tidy tables and writes the
-analysis (table, figures, report) to ``demo_output/analysis``, printing where the report is.
+Trains small HITL-D policies for the protocol's tasks when none are present (one scripted
+demonstration each, a short training budget), simulates the sessions into a fresh
+``demo_output/data``, exports the tidy tables and writes the analysis (table, figures, report) to
+``demo_output/analysis``, printing where the report is.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ from hitl_study.cli import main as cli
 
 ROOT = Path(__file__).resolve().parent.parent
 PROTOCOL = ROOT / "protocols" / "quick_demo.yaml"
-PARTICIPANTS = 4
+PARTICIPANTS = 2
+# small policies: a demo shows the pipeline, `hitl-study train-all` trains the study's policies
+DEMO_TRAINING = ["--episodes", "1", "--frames", "128", "--time-budget-s", "40", "--no-held-out"]
 
 
 def run(out: Path = Path("demo_output")) -> int:
@@ -26,11 +30,15 @@ def run(out: Path = Path("demo_output")) -> int:
     if out.exists():
         shutil.rmtree(out)
     data = out / "data"
+    from hitl_study.study.protocol import load_protocol
+
+    tasks = ",".join(t.task for t in load_protocol(PROTOCOL).protocol.tasks)
     steps = [
         ["protocol", "validate", str(PROTOCOL)],
         ["protocol", "orders", str(PROTOCOL), "--participants", str(PARTICIPANTS)],
-        *[["run", str(PROTOCOL), "--participant", f"D{k:02d}", "--data", str(data), "--input",
-           "standin"] for k in range(1, PARTICIPANTS + 1)],
+        ["train-all", "--tasks", tasks, "--out", str(ROOT / "policies"), *DEMO_TRAINING],
+        ["simulate", str(PROTOCOL), "--participants", str(PARTICIPANTS), "--data", str(data),
+         "--jobs", "2"],
         ["export", "--data", str(data)],
         ["analyze", "--data", str(data / "export"), "--out", str(out / "analysis")],
     ]

@@ -168,21 +168,24 @@ class Store:
 
     # --- schema -------------------------------------------------------------------------------
     def _migrate(self) -> None:
-        row = None
-        tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-        if "meta" in tables:
-            row = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
-        if row is None:
-            if tables - {"meta", "sqlite_sequence"}:
-                raise UserInputError("database has tables but no schema version", path=self.path)
-            with self.transaction():
+        # one immediate transaction: processes opening a new store at once (parallel simulated
+        # sessions) create it exactly once
+        with self.transaction():
+            tables = {r[0] for r in self.db.execute(
+                "SELECT name FROM sqlite_master WHERE type='table'")}
+            row = None
+            if "meta" in tables:
+                row = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+            if row is None:
+                if tables - {"meta", "sqlite_sequence"}:
+                    raise UserInputError("database has tables but no schema version", path=self.path)
                 for statement in _SCHEMA.split(";"):
                     if statement.strip():
                         self.db.execute(statement)
                 self.db.execute(
                     "INSERT INTO meta (key, value) VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
                 )
-            return
+                return
         version = int(row[0])
         if version != SCHEMA_VERSION:
             raise UserInputError(

@@ -160,3 +160,17 @@ def test_withdrawn_slot_is_offered_again(protocol_file, tmp_path):
     with pytest.raises(UserInputError, match="withdrawn"):
         _run(protocol_file, data, "P01", resume=True)
     assert main(["withdraw", "--data", str(data), "--participant", "P02"]) == 2
+
+
+def _open_store(path: str) -> int:
+    with Store(path) as store:
+        return int(store.get_meta("schema_version"))
+
+
+def test_stores_opened_at_once_by_many_processes_are_created_once(tmp_path):
+    from concurrent.futures import ProcessPoolExecutor
+
+    for attempt in range(3):
+        data = str(tmp_path / f"d{attempt}")
+        with ProcessPoolExecutor(4) as pool:
+            assert list(pool.map(_open_store, [data] * 8)) == [1] * 8
