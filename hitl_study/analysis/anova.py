@@ -88,10 +88,16 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
     tables = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
-        for effsize in ("np2", "ng2"):
-            tables[effsize] = pg.rm_anova(data=complete, dv=N.VALUE, within=within,
-                                          subject=C.PARTICIPANT, detailed=True,
-                                          correction=True, effsize=effsize)
+        try:
+            for effsize in ("np2", "ng2"):
+                tables[effsize] = pg.rm_anova(data=complete, dv=N.VALUE, within=within,
+                                              subject=C.PARTICIPANT, detailed=True,
+                                              correction=True, effsize=effsize)
+        except (ZeroDivisionError, ValueError, np.linalg.LinAlgError) as exc:
+            # e.g. Mauchly's test with too few participants for the number of cells
+            result["error"] = (f"not computable with n = {result['n']} participants "
+                               f"({type(exc).__name__}: {exc})")
+            return result
     np2, ng2 = tables["np2"], tables["ng2"]
     error_df = None
     if "DF" in np2.columns:  # one-way layout: an Error row carries the denominator df

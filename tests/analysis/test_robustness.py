@@ -137,3 +137,17 @@ def test_degenerate_data_reports_na(tmp_path):
     text = (tmp_path / "results.md").read_text(encoding="utf-8")
     assert "F(2, 8) = n/a, p = n/a" in text and "Q(2) = n/a, p = n/a" in text
     assert (tmp_path / "report.html").exists()
+
+
+def test_two_participants_too_few_for_the_two_way_anova(tmp_path):
+    """A pilot with two participants: Mauchly's test is undefined for 3 x 3 cells; the ANOVA
+    says why, and the table, figures and report are still written."""
+    from hitl_study.analysis.example import write_example_study
+
+    export = write_example_study(tmp_path / "export", n_participants=2, seed=4)
+    assert run_cli("analyze", "--data", export, "--out", tmp_path / "out") == 0
+    anova = read_results(tmp_path / "out")["anova"]["completion_time"]
+    assert anova["n"] == 2 and anova["effects"] == []
+    assert anova["error"].startswith("not computable with n = 2 participants")
+    assert (tmp_path / "out" / "report.html").exists()
+    assert (tmp_path / "out" / "table.md").exists()
