@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PROTOCOL = ROOT / "protocols" / "quick_demo.yaml"
 PARTICIPANTS = 2
 # small policies: a demo shows the pipeline, `hitl-study train-all` trains the study's policies
-DEMO_TRAINING = ["--episodes", "1", "--frames", "128", "--time-budget-s", "40", "--no-held-out"]
+DEMO_TRAINING = ["--episodes", "1", "--frames", "128", "--time-budget-s", "30", "--no-held-out"]
 
 
 def run(out: Path = Path("demo_output")) -> int:

@@ -9,7 +9,7 @@ methods:
     label: Point-and-Go
   - controller: hitl_d
     label: HITL-D
-    params: {policy_hz: 5}    # policy queries per simulated second (the thesis system ran at ~3 Hz)
+    params: {policy_hz: 3}    # policy queries per simulated second (the thesis system ran at ~3 Hz)
 tasks:
   - task: screwdriver
     label: Screwdriver
@@ -17,7 +17,7 @@ tasks:
     label: Shape Match
 trials_per_block: 1
 familiarization_s: 0
-trial_timeout_s: 90
+trial_timeout_s: 60
 block_order: method-major
 forms:
   after_block: [likert_teleop, {form: nasa_tlx, options: {weighted: false}}]
