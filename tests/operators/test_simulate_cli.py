@@ -11,8 +11,17 @@ from pathlib import Path
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[2]
-PROTOCOL = ROOT / "protocols" / "quick_demo.yaml"
 CLI = [sys.executable, "-m", "hitl_study"]
+PROTOCOL_TEXT = """\
+study: simulate_cli_test
+methods: [{controller: cartesian}, {controller: point_and_go}]
+tasks: [{task: screwdriver}, {task: shape_match}]
+trials_per_block: 1
+familiarization_s: 0
+trial_timeout_s: 120
+forms:
+  after_block: [likert_teleop, {form: nasa_tlx, options: {weighted: false}}]
+"""
 
 
 def _completed(db: Path) -> list[tuple]:
@@ -25,6 +34,8 @@ def _completed(db: Path) -> list[tuple]:
 
 
 def test_simulate_survives_sigkill_and_exports(tmp_path):
+    PROTOCOL = tmp_path / "protocol.yaml"
+    PROTOCOL.write_text(PROTOCOL_TEXT)
     data = tmp_path / "study"
     db = data / "study.sqlite"
     proc = subprocess.Popen([*CLI, "simulate", str(PROTOCOL), "--participants", "1", "--data",
