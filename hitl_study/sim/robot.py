@@ -89,6 +89,15 @@ class _GripState:
     extra: dict = field(default_factory=dict)
 
 
+def _null_projector(sv: np.ndarray, vt: np.ndarray, n: int, rcond: float = 1e-3) -> np.ndarray:
+    """I - J^+ J from J's thin SVD, treating singular values below ``rcond * max`` as zero.
+
+    The exact projector (the damped one leaks into the task and makes the tool drift).
+    """
+    rows = vt[sv > rcond * sv[0]]
+    return np.eye(n) - rows.T @ rows
+
+
 class Gen3:
     """Kinova Gen3 7-DoF + two-finger gripper in one PyBullet client.
 
@@ -304,7 +313,11 @@ class Gen3:
         jac = self._jacobian(q)
         qdot_task = self._position_first(jac, v, 1.0 / self._limit_weights(q))
         # exact null-space projector (the damped one leaks into the task and makes the tool drift)
-        qdot_null = (np.eye(7) - np.linalg.pinv(jac, rcond=1e-3) @ jac) @ self._limit_push(q)
+        push = self._limit_push(q)
+        qdot_null = np.zeros(7)
+        if np.any(push):
+            _, sv, vt = np.linalg.svd(jac, full_matrices=False)
+            qdot_null = _null_projector(sv, vt, 7) @ push
         # slow the whole task motion rather than clip joints one by one: clipping a single joint
         # bends the tool's path (a pure rotation would start to translate)
         qdot = qdot_null + self._limit_scale(q, qdot_task, qdot_null) * qdot_task
@@ -339,13 +352,13 @@ class Gen3:
         """
         g = self.gains
         jp, jr = jac[:3], jac[3:]
-        sigma = np.linalg.svd(jp, compute_uv=False)[-1]
-        near = max(0.0, 1.0 - (sigma / g.position_singular_m) ** 2)
+        _, sv, vt = np.linalg.svd(jp, full_matrices=False)
+        near = max(0.0, 1.0 - (sv[-1] / g.position_singular_m) ** 2)
         damp = g.damping**2 + g.singular_damping**2 * near
         jpw = jp * w_inv
         jp_pinv = jpw.T @ np.linalg.solve(jpw @ jp.T + damp * np.eye(3), np.eye(3))
         qdot = jp_pinv @ v[:3]
-        null_p = np.eye(7) - np.linalg.pinv(jp, rcond=1e-3) @ jp
+        null_p = _null_projector(sv, vt, jac.shape[1])
         jr_n = jr @ null_p
         jrw = jr_n * w_inv
         jr_pinv = jrw.T @ np.linalg.solve(jrw @ jr_n.T + damp * np.eye(3), np.eye(3))
@@ -379,14 +392,10 @@ class Gen3:
     def _limit_scale(self, q: np.ndarray, task: np.ndarray, null: np.ndarray) -> float:
         """Largest s in [0, 1] with ``null + s * task`` inside every joint's speed bounds."""
         max_down, max_up = self._limit_bounds(q)
-        scale = 1.0
-        for b, a, lo, hi in zip(task, null, max_down, max_up):
-            if b > 1e-12:
-                scale = min(scale, (hi - a) / b)
-            elif b < -1e-12:
-                scale = min(scale, (lo + a) / -b)
-        return float(np.clip(scale, 0.0, 1.0))
-
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = np.where(task > 1e-12, (max_up - null) / task, np.inf)
+            down = np.where(task < -1e-12, (max_down + null) / -task, np.inf)
+        return float(np.clip(min(1.0, up.min(), down.min()), 0.0, 1.0))
 
     def _update_gripper(self, gripper_cmd: float) -> None:
         grip = self._grip
