@@ -90,7 +90,20 @@ class SimulatedParticipant:
     wants_reset : bool
         Set when the participant is stuck and asks for a reset (cleared by :meth:`after_reset`).
     events : list of (kind, data)
-        Things worth logging since the last :meth:`take_events` (phase changes, slips, switches).
+        Things worth logging since the last :meth:`take_events` (phase changes, slips, switches,
+        ``no_response``, ``back_off``).
+
+    Notes
+    -----
+    A robot that does not follow (a joint at its limit, an object in contact) is noticed the way a
+    person sees the arm stop: over the last ``stall_window_s`` of what it saw, the tool moved less
+    than 30 % of what the commands one reaction time earlier should have done (in 1 cm / 5 deg
+    units). The participant then stops pushing the directions of that command (per axis and sign)
+    while it stays in the mode; what is left of the mode is used, the other mode is chosen when it
+    can remove more, and with nothing left it backs off the blocked directions. A reset is asked
+    for only when no progress was made for ``stuck_after_s``. Steering (turning the direction of
+    travel with a rotating axis, for methods whose stick drives only along one horizontal line)
+    turns first and goes after: far off course the horizontal drive is scaled by ``cos^4``.
     """
 
     def __init__(self, params: ParticipantParams, seed: int = 0, control_hz: float = 30.0,
@@ -455,11 +468,13 @@ class SimulatedParticipant:
         scale = np.array([tol_p] * 3 + [tol_r] * 3)
         e = np.concatenate([e_p, e_r]) / scale
         horizontal = np.array([e_p[0], e_p[1], 0.0])
-        far = np.linalg.norm(horizontal) > tol_p
+        far = np.linalg.norm(horizontal) > 1.5 * tol_p
         e_h = horizontal / max(np.linalg.norm(horizontal), 1e-9)
         steer_now = self._steering(models[mode], state, e_h) if far else None
-        if steer_now is not None and blocked.get(steer_now[0]) == np.sign(steer_now[1]):
-            steer_now = None
+        if steer_now is not None and (
+                blocked.get(steer_now[0]) == np.sign(steer_now[1])
+                or np.linalg.norm(horizontal) * abs(np.sin(steer_now[1])) < 0.7 * tol_p):
+            steer_now = None  # that way is blocked, or going straight on (or back) will do
         reducible = [self._reducible(m, e, scale, steer=(i == mode and steer_now is not None),
                                      blocked=blocked if i == mode else None)
                      for i, m in enumerate(models)]
