@@ -87,8 +87,8 @@ def record_demos(
 def train_all_command(
     out: Path = typer.Option(Path("policies"), "--out", help="Folder of the checkpoints."),
     episodes: int = typer.Option(3, "--episodes", min=1, help="Training episodes per task (+1 held out)."),
-    steps: int = typer.Option(1500, "--steps", min=1, help="Optimiser steps per policy."),
-    time_budget_s: float = typer.Option(150.0, "--time-budget-s", help="Wall-clock cap per training run."),
+    steps: int = typer.Option(700, "--steps", min=1, help="Optimiser steps per policy."),
+    time_budget_s: float = typer.Option(170.0, "--time-budget-s", help="Wall-clock cap per training run."),
     methods: str = typer.Option("hitl_d", "--methods", help="Comma-separated: hitl_d, hitl_hgd."),
     tasks: str = typer.Option("unstack,screwdriver,shape_match", "--tasks", help="Comma-separated tasks."),
     frames: int | None = typer.Option(None, "--frames", help="Stored frames per episode (default per method)."),

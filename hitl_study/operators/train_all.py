@@ -55,7 +55,7 @@ def held_out_error_deg(checkpoint: Path, demos_path: Path, episodes: list[int]) 
 
 def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl_d",),
               tasks: tuple[str, ...] = STAGE1_TASKS, episodes: int = 3, held_out: bool = True,
-              steps: int = 1500, time_budget_s: float | None = 150.0, frames: int | None = None,
+              steps: int = 700, time_budget_s: float | None = 170.0, frames: int | None = None,
               seed: int = 0, force: bool = False, threads: int = 2, overrides: dict | None = None,
               show_progress: bool = True, log: Callable[[str], None] = print) -> dict:
     """Record demonstrations and train one fast policy per (method, task).

@@ -7,7 +7,7 @@ any field, nested sub-configs included::
     preset: fast
     task_objects: [cross, shape_sorter]
     rotation_augmentation_deg: [0, 0, 30]
-    training: {steps: 2000, batch_size: 128}
+    training: {steps: 2000, batch_size: 32}
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def hitl_d_fast() -> HitlDConfig:
         fps_input_max=8192,
         encoder=EncoderConfig(hidden_dims=(32, 64, 128), out_dim=64, activate_last=False),
         unet=UNetConfig(down_dims=(128, 256), blocks_per_level=1, mid_blocks=1, centre_tap=True),
-        training=TrainingConfig(subsample_steps=256, lr=3e-4, warmup_steps=100, batch_size=128),
+        training=TrainingConfig(subsample_steps=256, lr=3e-4, warmup_steps=100, batch_size=32),
     )
 
 
@@ -75,7 +75,7 @@ def hitl_hgd_fast() -> HitlHgdConfig:
         fps_input_max=8192,
         encoder=EncoderConfig(hidden_dims=(64, 128, 256), out_dim=64, final_norm=False),
         unet=UNetConfig(down_dims=(128, 256), blocks_per_level=1, mid_blocks=1, centre_tap=True),
-        training=TrainingConfig(subsample_steps=1024, lr=3e-4, warmup_steps=100, batch_size=128),
+        training=TrainingConfig(subsample_steps=1024, lr=3e-4, warmup_steps=100, batch_size=32),
     )
 
 
