@@ -112,7 +112,7 @@ def test_axes_and_dofs_describe_each_mode():
 
 def test_registry_refuses_a_second_class_under_a_taken_name():
     class Other:
-        pass
+        """Not the class registered under that name."""
 
     with pytest.raises(ValueError):
         CONTROLLERS.register("cartesian")(Other)
