@@ -211,3 +211,38 @@ def test_gamepad_without_joystick_is_a_clear_error(monkeypatch, tmp_path, capsys
     err = capsys.readouterr().err
     assert code == 2
     assert "not available here: no joystick" in err and err.strip().count("\n") == 0
+
+
+def test_hgd_policy_from_recorded_demonstrations_drives_hitl_hgd(recorded, tmp_path):
+    """HITL-HGD end to end: segmented cloud + constraint vector from a recording, a tiny policy,
+    then the hitl_hgd controller in the live scene (segmentation by prompt, centroids)."""
+    torch.set_num_threads(1)
+    config = make_config("hitl_hgd", "fast")
+    config = dataclasses.replace(
+        config, encoder=EncoderConfig(hidden_dims=(16, 32), out_dim=32),
+        unet=dataclasses.replace(config.unet, down_dims=(32, 64)),
+        training=dataclasses.replace(config.training, batch_size=8, warmup_steps=2))
+    out = tmp_path / f"hitl_hgd_{TASK}.pt"
+    result = train(config, recorded, out, steps=10, show_progress=False)
+    assert result.frames == FRAMES
+    policy = load_policy(out)
+    assert policy.config.method == "hitl_hgd"
+    assert list(policy.config.task_objects) == ["screwdriver", "cylinder"]
+    scene = TaskScene(TASK, seed=0)
+    try:
+        controller = make_controller("hitl_hgd", checkpoint=str(out))
+        controller.bind_scene(scene)
+        controller.reset()
+        start = scene.robot_state()
+        idle = DeviceState.idle()
+        for _ in range(90):  # 3 s at 30 Hz
+            cmd = controller.step(idle, scene.robot_state())
+            assert np.all(np.asarray(cmd.linear) == 0.0)
+            scene.step(cmd)
+        end = scene.robot_state()
+        assert np.linalg.norm(end.ee_position - start.ee_position) <= 0.002
+        assert controller.mode_switches == 0
+        assert len(controller.policy_source.query_latencies_s) == 30
+        assert np.isfinite(controller.latencies_s).all() and all(controller.targets_used)
+    finally:
+        scene.close()
