@@ -40,16 +40,7 @@ def camera_to_base(scene: TaskScene) -> np.ndarray:
 
 def prompt_masks(scene: TaskScene, cloud: PointCloud, prompts: list[str]) -> dict[str, np.ndarray]:
     """Scene prompt -> boolean mask over ``cloud``'s points (ground-truth segmentation labels)."""
-    masks = {}
-    for prompt in prompts:
-        mask = np.zeros(len(cloud), dtype=bool)
-        for target in scene.world.prompts[prompt]:
-            hit = cloud.body == target.body
-            if target.links is not None:
-                hit &= np.isin(cloud.link, target.links)
-            mask |= hit
-        masks[prompt] = mask
-    return masks
+    return {prompt: scene.prompt_mask(cloud, prompt) for prompt in prompts}
 
 
 def centroids_from_masks(cloud: PointCloud, masks: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

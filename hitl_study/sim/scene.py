@@ -191,13 +191,17 @@ class TaskScene:
                 f"unknown segmentation prompt {prompt!r}; expected one of {', '.join(self.prompts())}"
             )
         cloud = self.point_cloud(in_base=in_base)
+        return cloud.select(self.prompt_mask(cloud, prompt))
+
+    def prompt_mask(self, cloud: PointCloud, prompt: str) -> np.ndarray:
+        """Boolean mask of ``cloud``'s points on the bodies / links ``prompt`` names."""
         mask = np.zeros(len(cloud), dtype=bool)
         for target in self.world.prompts[prompt]:
             hit = cloud.body == target.body
             if target.links is not None:
                 hit &= np.isin(cloud.link, target.links)
             mask |= hit
-        return cloud.select(mask)
+        return mask
 
     def segment(self, prompt: str) -> np.ndarray:
         """Base-frame xyz (N, 3) of a prompt's points."""
