@@ -32,6 +32,15 @@ TASK = "screwdriver"  # the scripted demonstrator succeeds on its seed 0 in ~27 
 FRAMES = 16
 
 
+def _tiny_config(method: str):
+    """The fast preset of ``method``, shrunk so a few training steps take seconds."""
+    config = make_config(method, "fast")
+    return dataclasses.replace(
+        config, encoder=EncoderConfig(hidden_dims=(16, 32), out_dim=32),
+        unet=dataclasses.replace(config.unet, down_dims=(32, 64)),
+        training=dataclasses.replace(config.training, batch_size=8, warmup_steps=2))
+
+
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     path = tmp_path_factory.mktemp("demos") / "demos.zarr"
@@ -45,13 +54,8 @@ def recorded(tmp_path_factory):
 @pytest.fixture(scope="module")
 def checkpoint(recorded, tmp_path_factory):
     torch.set_num_threads(1)
-    config = make_config("hitl_d", "fast")
-    config = dataclasses.replace(
-        config, encoder=EncoderConfig(hidden_dims=(16, 32), out_dim=32),
-        unet=dataclasses.replace(config.unet, down_dims=(32, 64)),
-        training=dataclasses.replace(config.training, batch_size=8, warmup_steps=2))
     out = tmp_path_factory.mktemp("policies") / f"hitl_d_{TASK}.pt"
-    result = train(config, recorded, out, steps=20, show_progress=False)
+    result = train(_tiny_config("hitl_d"), recorded, out, steps=20, show_progress=False)
     assert result.frames == FRAMES and result.steps == 20
     return out
 
@@ -217,13 +221,8 @@ def test_hgd_policy_from_recorded_demonstrations_drives_hitl_hgd(recorded, tmp_p
     """HITL-HGD end to end: segmented cloud + constraint vector from a recording, a tiny policy,
     then the hitl_hgd controller in the live scene (segmentation by prompt, centroids)."""
     torch.set_num_threads(1)
-    config = make_config("hitl_hgd", "fast")
-    config = dataclasses.replace(
-        config, encoder=EncoderConfig(hidden_dims=(16, 32), out_dim=32),
-        unet=dataclasses.replace(config.unet, down_dims=(32, 64)),
-        training=dataclasses.replace(config.training, batch_size=8, warmup_steps=2))
     out = tmp_path / f"hitl_hgd_{TASK}.pt"
-    result = train(config, recorded, out, steps=10, show_progress=False)
+    result = train(_tiny_config("hitl_hgd"), recorded, out, steps=10, show_progress=False)
     assert result.frames == FRAMES
     policy = load_policy(out)
     assert policy.config.method == "hitl_hgd"
