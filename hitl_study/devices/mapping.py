@@ -27,6 +27,13 @@ def _as_list(value: Any) -> Any:
     return value if isinstance(value, list) else [value]
 
 
+def _values_as_lists(value: Any) -> Any:
+    """A mapping's single values as one-element lists (``mode: 2`` means ``mode: [2]``)."""
+    if isinstance(value, dict):
+        return {k: _as_list(v) for k, v in value.items()}
+    return value
+
+
 class AxisSource(StrictModel):
     """One raw input contributing to a logical axis (the sources of an axis are summed, then clipped).
 
@@ -68,19 +75,7 @@ class GamepadMapping(StrictModel):
     axes: dict[AxisName, list[AxisSource]] = Field(default_factory=dict)
     buttons: dict[ButtonName, list[int]] = Field(default_factory=dict)
 
-    @field_validator("axes", mode="before")
-    @classmethod
-    def _axes_lists(cls, value: Any) -> Any:
-        if isinstance(value, dict):
-            return {k: _as_list(v) for k, v in value.items()}
-        return value
-
-    @field_validator("buttons", mode="before")
-    @classmethod
-    def _button_lists(cls, value: Any) -> Any:
-        if isinstance(value, dict):
-            return {k: _as_list(v) for k, v in value.items()}
-        return value
+    _lists = field_validator("axes", "buttons", mode="before")(_values_as_lists)
 
     @field_validator("buttons")
     @classmethod
@@ -157,12 +152,7 @@ class KeyboardMapping(StrictModel):
     axes: dict[AxisName, KeyAxis] = Field(default_factory=dict)
     buttons: dict[ButtonName, list[str]] = Field(default_factory=dict)
 
-    @field_validator("buttons", mode="before")
-    @classmethod
-    def _button_lists(cls, value: Any) -> Any:
-        if isinstance(value, dict):
-            return {k: _as_list(v) for k, v in value.items()}
-        return value
+    _lists = field_validator("buttons", mode="before")(_values_as_lists)
 
 
 
