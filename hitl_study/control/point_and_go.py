@@ -55,6 +55,9 @@ class PointAndGoConfig(ControllerConfig):
     keep_flat_kp: float = param(3.0, "keep-flat proportional gain, 1/s", ge=0.0)
     keep_flat_kd: float = param(1.0, "keep-flat derivative gain (dimensionless)", ge=0.0)
     keep_flat_modes: tuple[int, ...] = param((0,), "modes in which keep-flat runs")
+    keep_flat_capture_deg: float = param(
+        45.0, "keep-flat levels the tool x axis only while it is tilted less than this; beyond, "
+        "the gripper was turned on its side on purpose and is left so", gt=0.0, le=90.0)
     min_horizontal: float = param(
         0.2, "below this horizontal length of the pointing axis, steer by the tool y axis",
         gt=0.0, lt=1.0)
@@ -134,7 +137,10 @@ class PointAndGoController(Controller):
     ``s = clip(y_z / 0.1, -1, 1)`` (``y_z`` = the tool y axis' vertical component, the roll's
     authority over the tilt; it fades the loop out when the gripper points straight down, where x
     is level anyway). ``de/dt`` is a finite difference between ticks. It runs in the modes listed
-    in ``keep_flat_modes`` (default: mode 0 only, so a roll made in mode 1 is the user's).
+    in ``keep_flat_modes`` (default: mode 0 only, so a roll made in mode 1 is the user's), and only
+    while ``|e| <= keep_flat_capture_deg`` (default 45 deg): a tool turned on its side in mode 1
+    (a screwdriver held handle up has its x axis vertical) is not rolled back, which a loop with
+    no capture range would do from the unstable equilibrium at ``|e| = 90 deg``.
     """
 
     config_class = PointAndGoConfig
@@ -148,6 +154,9 @@ class PointAndGoController(Controller):
     def _keep_flat(self, rotation: np.ndarray, time_s: float) -> float:
         cfg = self.config
         tilt = tool_x_tilt(rotation)
+        if abs(tilt) > math.radians(cfg.keep_flat_capture_deg):
+            self._last_tilt = None
+            return 0.0
         rate = 0.0
         if self._last_tilt is not None and time_s > self._last_tilt[0]:
             rate = (tilt - self._last_tilt[1]) / (time_s - self._last_tilt[0])

@@ -116,3 +116,22 @@ def test_keep_flat_can_be_switched_off(state_at):
     c = make_controller("point_and_go", keep_flat=False)
     cmd = c.step(DeviceState.idle(), state_at(level_frame(0, 0, roll_deg=20)))
     np.testing.assert_allclose(cmd.angular, 0.0)
+
+
+def test_keep_flat_leaves_a_gripper_turned_on_its_side(state_at):
+    """Pointing horizontally with the tool x axis 80 deg up (a screwdriver held handle up)."""
+    c = make_controller("point_and_go")
+    rotation, dt = level_frame(30, 0, roll_deg=80), 1.0 / 30.0
+    tilt0 = math.degrees(tool_x_tilt(rotation.as_matrix()))
+    assert abs(tilt0) == pytest.approx(80.0, abs=1e-6)
+    for k in range(90):
+        cmd = c.step(DeviceState.idle(), state_at(rotation, time_s=k * dt))
+        rotation = rotation * Rotation.from_rotvec(cmd.angular * dt)
+    assert math.degrees(tool_x_tilt(rotation.as_matrix())) == pytest.approx(tilt0, abs=1e-9)
+    # inside the capture range (here 85 deg) the same pose is levelled
+    c = make_controller("point_and_go", keep_flat_capture_deg=85.0)
+    rotation = level_frame(30, 0, roll_deg=80)
+    for k in range(150):
+        cmd = c.step(DeviceState.idle(), state_at(rotation, time_s=k * dt))
+        rotation = rotation * Rotation.from_rotvec(cmd.angular * dt)
+    assert abs(math.degrees(tool_x_tilt(rotation.as_matrix()))) < 2.0
