@@ -157,6 +157,30 @@ def test_drop_outside_the_target_requires_reset():
         assert scene.status().required_reset == "dropped_outside_target"
 
 
+def test_a_cube_let_go_just_above_the_plate_settles_on_it():
+    """At the instant the fingers open the cube is still in the air: not yet a drop outside."""
+    from dataclasses import replace
+
+    with TaskScene("unstack", seed=1) as scene:
+        plan = scene.plan()
+        place = next(ph for ph in plan if ph.name == "place")
+        high = replace(place, target_position=place.target_position + [0.0, 0.0, 0.008],
+                       position_tolerance_m=0.002)
+        for phase in [*plan[:4], high]:  # approach, grasp, lift, transport, then 13 mm above
+            for _ in range(900):
+                cmd, done = phase_command(scene, phase)
+                if done:
+                    break
+                scene.step(cmd)
+        cube = plan[0].object
+        assert scene.robot_state().grasped_object == cube
+        assert not scene.task.in_target(cube)  # held 13 mm above the plate surface
+        for _ in range(60):
+            scene.step(TwistCommand(gripper=1.0))
+            assert scene.status().required_reset is None
+        assert scene.task.in_target(cube)
+
+
 def test_arm_pressing_on_an_object_is_stuck():
     with TaskScene("screwdriver", seed=1) as scene:
         scene.world.set_object_pose("cylinder", [0.47, 0.0, 0.0])  # under the wrist

@@ -20,6 +20,7 @@ from hitl_study.sim.world import TABLE_CENTER_XY, TABLE_SIZE, World
 
 PHASE_NAMES = ("approach", "grasp", "lift", "transport", "orient", "insert", "place", "release")
 RESET_REASONS = ("object_off_table", "out_of_reach", "dropped_outside_target", "knocked_over", "stuck")
+SETTLE_S = 0.25  # a released object must lie still this long before its resting place is judged
 REACH_MIN_M = 0.20  # horizontal distance from the base axis, gripper pointing down
 REACH_MAX_M = 0.80
 
@@ -144,6 +145,7 @@ def yaw_of(quaternion) -> float:
 class _History:
     lifted: set = field(default_factory=set)
     dropped: set = field(default_factory=set)
+    settled_s: dict = field(default_factory=dict)  # released object -> time lying still since
     arm_contact_s: float = 0.0
     stuck_s: dict = field(default_factory=dict)
 
@@ -238,6 +240,10 @@ class Task(ABC):
             elif obj in hist.lifted:
                 hist.lifted.discard(obj)
                 hist.dropped.add(obj)
+                hist.settled_s[obj] = 0.0
+            elif obj in hist.dropped:
+                # at the instant the fingers open the object is still; it is judged once it lay still
+                hist.settled_s[obj] = hist.settled_s.get(obj, 0.0) + dt if self._at_rest(obj) else 0.0
         if self._arm_pressing():
             hist.arm_contact_s += dt
         else:
@@ -268,7 +274,8 @@ class Task(ABC):
                 return "out_of_reach"
             if obj in self.upright and tilt_deg(quat) > 45.0:
                 return "knocked_over"
-            if (self.reset_on_drop and obj in hist.dropped and at_rest
+            settled = hist.settled_s.get(obj, 0.0) >= SETTLE_S
+            if (self.reset_on_drop and obj in hist.dropped and settled
                     and not self.in_target(obj)):
                 return "dropped_outside_target"
         if hist.arm_contact_s >= self.stuck_after_s:
