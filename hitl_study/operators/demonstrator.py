@@ -128,7 +128,9 @@ class ScriptedDemonstrator:
         self.mapping = mapping if isinstance(mapping, GamepadMapping) else load_gamepad_mapping(mapping)
         self.controller = make_controller(DEMONSTRATOR_CONTROLLER)
         self.operator = SimulatedParticipant(draw_participant(seed, expert=True), seed=seed,
-                                             control_hz=control_hz, device_axes=PAD_AXES)
+                                             control_hz=control_hz, device_axes=PAD_AXES,
+                                             # one grasp per layout: the policy learns one mode
+                                             symmetric_grasps=False)
         self.operator.begin_block(self.controller)
 
     def pad_state(self, logical: DeviceState) -> DeviceState:

@@ -41,7 +41,12 @@ from hitl_study.sim.tasks.base import Phase
 JOYSTICK_AXES = (AXIS_X, AXIS_Y, AXIS_TWIST)
 GRASP_GIVE_UP_S = 3.5  # closing this long without holding the object: a failed grasp
 RETREAT_M = 0.06  # after letting go, lift the hand clear before the next step
+JAM_LIFT_M = 0.02  # stopped on the way down: lift this much and line up again
 STEER_SATURATION_RAD = np.radians(25.0)
+# Phases that end in contact below the hand -> the lateral error (in phase tolerances) beyond
+# which the participant stops going down and lines up first: a hole's clearance allows no more
+# than the tolerance; a grasp or a placement can be corrected a little on the way down.
+DESCENTS = {"grasp": 2.0, "insert": 1.0, "place": 2.0}
 _DONE, _SWITCH = 0.8, 1.0  # reducible error (in phase tolerances) below which a mode is "done"
 
 
@@ -61,13 +66,24 @@ class _Command:
     signs: dict
 
 
-def phase_errors(phase: Phase, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
-    """Position error (base frame, m) and orientation error (tool frame rotation vector, rad)."""
+def phase_errors(phase: Phase, state: RobotState,
+                 symmetric: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Position error (base frame, m) and orientation error (tool frame rotation vector, rad).
+
+    With ``symmetric`` and a phase that has a ``yaw_period``, the orientation error is to the
+    nearest of the equally good targets (the target turned about the vertical by multiples of the
+    period): a person grasps a cube by whichever faces are nearest to how the hand is turned.
+    """
     e_p = np.asarray(phase.target_position, dtype=float) - np.asarray(state.ee_position)
     if phase.target_quaternion is None:
         return e_p, np.zeros(3)
     current = Rotation.from_quat(state.ee_quaternion)
-    return e_p, (current.inv() * Rotation.from_quat(phase.target_quaternion)).as_rotvec()
+    target = Rotation.from_quat(phase.target_quaternion)
+    if symmetric and phase.yaw_period:
+        turns = np.arange(int(round(2 * np.pi / phase.yaw_period))) * phase.yaw_period
+        errors = [(current.inv() * Rotation.from_euler("z", a) * target).as_rotvec() for a in turns]
+        return e_p, min(errors, key=np.linalg.norm)
+    return e_p, (current.inv() * target).as_rotvec()
 
 
 class SimulatedParticipant:
@@ -84,6 +100,9 @@ class SimulatedParticipant:
     device_axes : tuple of str
         Axes the participant's device has (the flight stick's by default); a method's other axes
         are out of reach.
+    symmetric_grasps : bool
+        Take a symmetric grasp by the equivalent orientation nearest to the hand's (see
+        :func:`phase_errors`); False keeps the plan's own choice every time.
 
     Attributes
     ----------
@@ -107,8 +126,9 @@ class SimulatedParticipant:
     """
 
     def __init__(self, params: ParticipantParams, seed: int = 0, control_hz: float = 30.0,
-                 device_axes: tuple[str, ...] = JOYSTICK_AXES) -> None:
+                 device_axes: tuple[str, ...] = JOYSTICK_AXES, symmetric_grasps: bool = True) -> None:
         self.params = params
+        self.symmetric_grasps = symmetric_grasps
         self.seed = int(seed)
         self.dt = 1.0 / control_hz
         self.device_axes = tuple(device_axes)
@@ -172,7 +192,8 @@ class SimulatedParticipant:
 
     def _noisy(self, e_p: np.ndarray, e_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
-        sd_p = p.perception_noise_m + 0.03 * np.linalg.norm(e_p)
+        # per direction (Weber): the height above a hole does not blur how far off to the side it is
+        sd_p = p.perception_noise_m + 0.03 * np.abs(e_p)
         sd_r = np.radians(p.perception_noise_deg) + 0.03 * np.linalg.norm(e_r)
         return e_p + self.rng.normal(0, sd_p, 3), e_r + self.rng.normal(0, sd_r / np.sqrt(3), 3)
 
@@ -311,7 +332,7 @@ class SimulatedParticipant:
                 return self._emit({}, {BUTTON_GRIPPER_OPEN: True})
         if self._gripper is not None:
             return self._operate_gripper(state, plan, phase)
-        e_p, e_r = self._noisy(*phase_errors(phase, state))
+        e_p, e_r = self._noisy(*phase_errors(phase, state, self.symmetric_grasps))
         tol_p = phase.position_tolerance_m
         tol_r = np.radians(phase.orientation_tolerance_deg)
         error = max(np.linalg.norm(e_p) / tol_p, np.linalg.norm(e_r) / tol_r if
@@ -455,8 +476,17 @@ class SimulatedParticipant:
             grip = {BUTTON_GRIPPER_OPEN: True}
         cmd = self._command
         if self._stalled():
+            pushed_down = cmd is not None and cmd.predicted[2] < -0.5  # > 5 mm/s down
             self._on_stall()
             cmd = None
+            if pushed_down and phase.name in DESCENTS and e_p[2] < 0:
+                # stopped on the way down (an edge of the hole, the object's top): lift, line up again
+                self.events.append(("jammed", {"phase": phase.name, "object": phase.object}))
+                self._blocked = {}
+                self._retreat = Phase("lift", phase.object,
+                                      np.asarray(state.ee_position, float) + [0.0, 0.0, JAM_LIFT_M],
+                                      None, None, 0.01, 180.0)
+                return self._emit({}, grip)
         if cmd is not None and t < cmd.until_s:
             self._predicted.append((t, cmd.predicted))
             return self._emit(cmd.axes, grip)
@@ -466,16 +496,28 @@ class SimulatedParticipant:
         mode = self.controller.mode
         blocked = {j: sign for (m, j), sign in self._blocked.items() if m == mode}
         scale = np.array([tol_p] * 3 + [tol_r] * 3)
+        off_side = phase.name in DESCENTS and np.hypot(e_p[0], e_p[1]) > DESCENTS[phase.name] * tol_p
+        aligning = phase.name in DESCENTS and e_p[2] < 0 and (
+            np.linalg.norm(e_r) > tol_r or off_side)
+        if aligning:  # line the hand up above the object or the hole, then go down
+            e_p = np.array([e_p[0], e_p[1], 0.0])
+            if off_side:  # move over first, turn about the vertical after (steering turns it)
+                up = Rotation.from_quat(state.ee_quaternion).inv().apply([0.0, 0.0, 1.0])
+                e_r = e_r - up * float(e_r @ up)
         e = np.concatenate([e_p, e_r]) / scale
         horizontal = np.array([e_p[0], e_p[1], 0.0])
-        far = np.linalg.norm(horizontal) > 1.5 * tol_p
+        # lining up (see ``aligning``) steers for any lateral error it waits on
+        far = np.linalg.norm(horizontal) > (tol_p if aligning else 1.5 * tol_p)
         e_h = horizontal / max(np.linalg.norm(horizontal), 1e-9)
         steer_now = self._steering(models[mode], state, e_h) if far else None
         if steer_now is not None and (
                 blocked.get(steer_now[0]) == np.sign(steer_now[1])
                 or np.linalg.norm(horizontal) * abs(np.sin(steer_now[1])) < 0.7 * tol_p):
             steer_now = None  # that way is blocked, or going straight on (or back) will do
-        reducible = [self._reducible(m, e, scale, steer=(i == mode and steer_now is not None),
+        # another mode's steering counts too: Point-and-Go's mode 0 reaches a point to the side
+        steers = [steer_now is not None if i == mode else
+                  far and self._steering(m, state, e_h) is not None for i, m in enumerate(models)]
+        reducible = [self._reducible(m, e, scale, steer=steers[i],
                                      blocked=blocked if i == mode else None)
                      for i, m in enumerate(models)]
         if len(models) > 1 and reducible[mode] < _DONE:

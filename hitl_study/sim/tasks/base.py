@@ -43,6 +43,10 @@ class Phase:
         Gripper state the phase ends with (None: unchanged).
     position_tolerance_m, orientation_tolerance_deg : float
         When the phase counts as reached.
+    yaw_period : float or None
+        The target orientation turned about the base's vertical axis by any multiple of this (rad)
+        is as good (a symmetric grasp: a cube's four face pairs, a handle from either side); None:
+        only the target itself.
     """
 
     name: str
@@ -52,6 +56,7 @@ class Phase:
     gripper: str | None = None
     position_tolerance_m: float = 0.01
     orientation_tolerance_deg: float = 5.0
+    yaw_period: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in PHASE_NAMES:

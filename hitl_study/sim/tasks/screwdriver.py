@@ -88,6 +88,8 @@ class Screwdriver(Task):
         pos, quat = self.pose("screwdriver")
         obj_rot = Rotation.from_quat(quat)
         phases: list[Phase] = []
+        # one grasp yaw only (no ``yaw_period``): the other one turns the tool upside down when the
+        # handle goes up, and the wrist then meets its limits on the way to the tube
         if self.world.grasped_object() == "screwdriver":
             tcp, tcp_quat = robot.ee_pose()
             tool_rot = Rotation.from_quat(tcp_quat)

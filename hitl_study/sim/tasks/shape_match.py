@@ -18,7 +18,7 @@ BOX_SIZE, BOX_HEIGHT, WALL = 0.18, 0.08, 0.01
 CLEARANCE = 0.003  # per side between cross and hole
 HOLE_LENGTH, HOLE_WIDTH = ARM_LENGTH + 2 * CLEARANCE, ARM_WIDTH + 2 * CLEARANCE
 BOX_MASS = 1.2
-GRASP_OFFSET = 0.03  # along the cross's local x arm, clear of the crossing arm
+GRASP_OFFSET = 0.0325  # along the local x arm: the 2 cm wide fingers clear the crossing arm by 7.5 mm
 GRASP_HEIGHT = 0.012  # TCP above the cross centre: the fingertips stay above the lid when inserting
 HOVER = 0.08
 
@@ -116,8 +116,9 @@ class ShapeMatch(Task):
             lift_pos = tcp + [0.0, 0.0, 0.15]
             phases += [
                 Phase("approach", "cross", tcp + [0.0, 0.0, HOVER], tool_rot.as_quat(), "open",
-                      0.01, 10.0),
-                Phase("grasp", "cross", tcp.copy(), tool_rot.as_quat(), "close", 0.005, 5.0),
+                      0.006, 10.0, yaw_period=np.pi),
+                Phase("grasp", "cross", tcp.copy(), tool_rot.as_quat(), "close", 0.005, 5.0,
+                      yaw_period=np.pi),
             ]
         rel_rot = tool_rot.inv() * obj_rot
         rel_pos = tool_rot.inv().apply(pos - tcp)
@@ -139,8 +140,9 @@ class ShapeMatch(Task):
         phases += [
             Phase("lift", "cross", lift_pos, tool_rot.as_quat(), None, 0.02, 10.0),
             Phase("transport", "cross", above, tool_rot.as_quat(), None, 0.01, 10.0),
-            Phase("orient", "cross", above, q, None, 0.005, tol),
-            Phase("insert", "cross", inserted, q, None, 0.004, tol),
+            # lined up over the hole within the clearance, then straight down
+            Phase("orient", "cross", above, q, None, CLEARANCE, tol),
+            Phase("insert", "cross", inserted, q, None, CLEARANCE, tol),
             Phase("release", "cross", inserted, q, "open", 0.01, tol),
         ]
         return phases

@@ -98,8 +98,10 @@ class Unstack(Task):
                 tool_quat = down_quaternion(yaw)
                 lift_pos = pos + [0.0, 0.0, CUBE + HOVER]
                 phases += [
-                    Phase("approach", cube, pos + [0.0, 0.0, HOVER], tool_quat, "open", 0.01, 10.0),
-                    Phase("grasp", cube, pos.copy(), tool_quat, "close", 0.006, 10.0),
+                    Phase("approach", cube, pos + [0.0, 0.0, HOVER], tool_quat, "open", 0.01, 10.0,
+                          yaw_period=np.pi / 2),
+                    Phase("grasp", cube, pos.copy(), tool_quat, "close", 0.006, 10.0,
+                          yaw_period=np.pi / 2),
                 ]
             above = np.array([slot[0], slot[1], place_z + CUBE + HOVER])
             target = np.array([slot[0], slot[1], place_z])
