@@ -42,7 +42,8 @@ class ParticipantParams:
     switch_cost_s : float
         Pause before a mode switch (deciding, finding the button).
     perception_noise_m, perception_noise_deg : float
-        SD of the perceived position and orientation error (plus 3 % of the distance).
+        SD of the perceived position and orientation error (plus 3 % of the error; per direction
+        for the position).
     drop_probability : float
         Chance per transport that the participant opens the gripper by mistake.
     stuck_after_s : float

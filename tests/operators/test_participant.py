@@ -5,6 +5,7 @@ the controller asks) is fixed by the test.
 """
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from hitl_study.control import make_controller
@@ -67,3 +68,57 @@ def test_point_and_go_participant_switches_to_orient_for_a_pitch_it_cannot_make_
     assert controller.mode_switches >= 1
     error = np.degrees((rotation.inv() * target).magnitude())
     assert error < 12.0, error
+
+
+def test_a_symmetric_grasp_is_taken_by_the_nearest_equivalent_yaw():
+    from hitl_study.operators.participant import phase_errors
+
+    target = Rotation.from_euler("z", 0.0) * DOWN
+    hand = Rotation.from_euler("z", np.radians(80.0)) * DOWN
+    state = _state([0.5, 0.0, 0.2], hand)
+    cube = Phase("grasp", "cube", np.array([0.5, 0.0, 0.1]), target.as_quat(), "close", 0.006,
+                 10.0, yaw_period=np.pi / 2)
+    _, nearest = phase_errors(cube, state)
+    _, plain = phase_errors(cube, state, symmetric=False)
+    assert np.degrees(np.linalg.norm(nearest)) == pytest.approx(10.0, abs=1e-6)
+    assert np.degrees(np.linalg.norm(plain)) == pytest.approx(80.0, abs=1e-6)
+
+
+def _descend(method, rotation, target_rotation, position, target, seconds, stuck_below=None):
+    """Run a participant on an ideal arm (optionally one that cannot go below ``stuck_below``)."""
+    participant, controller = _participant(method)
+    plan = [Phase("grasp", "cube", np.asarray(target, float), target_rotation.as_quat(), "close",
+                  0.006, 5.0)]
+    position, dt, heights, events = np.asarray(position, float), 1.0 / HZ, [], []
+    for k in range(int(seconds * HZ)):
+        state = _state(position, rotation, t=k * dt)
+        cmd = controller.step(participant.act(state, plan), state)
+        position = position + np.asarray(cmd.linear) * dt
+        if stuck_below is not None:
+            position[2] = max(position[2], stuck_below)
+        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)
+        heights.append(position[2])
+        events += [kind for kind, _ in participant.take_events()]
+    return np.array(heights), rotation, events
+
+
+def test_the_hand_is_lined_up_before_it_goes_down():
+    target_rotation = DOWN
+    start = Rotation.from_euler("z", np.radians(30.0)) * DOWN  # 30 deg off about the vertical
+    heights, rotation, _ = _descend("cartesian", start, target_rotation, [0.5, 0.0, 0.2],
+                                    [0.5, 0.0, 0.12], seconds=12.0)
+    # it keeps its height while turning, then goes down turned within the tolerance
+    turned = np.degrees((start.inv() * target_rotation).magnitude())
+    assert turned == pytest.approx(30.0)
+    assert heights[: int(1.5 * HZ)].min() > 0.2 - 1e-3
+    assert heights[-1] < 0.13
+    assert np.degrees((rotation.inv() * target_rotation).magnitude()) < 6.0
+
+
+def test_stopped_on_the_way_down_it_lifts_and_tries_again():
+    heights, _, events = _descend("cartesian", DOWN, DOWN, [0.5, 0.0, 0.2], [0.5, 0.0, 0.10],
+                                  seconds=10.0, stuck_below=0.15)
+    assert "jammed" in events
+    lowest = np.flatnonzero(heights <= 0.15 + 1e-9)[0]
+    # lifted towards 2 cm above where it stopped (reached within the retreat's 1 cm tolerance)
+    assert heights[lowest:].max() > 0.15 + 0.009
