@@ -497,8 +497,10 @@ class SimulatedParticipant:
         blocked = {j: sign for (m, j), sign in self._blocked.items() if m == mode}
         scale = np.array([tol_p] * 3 + [tol_r] * 3)
         off_side = phase.name in DESCENTS and np.hypot(e_p[0], e_p[1]) > DESCENTS[phase.name] * tol_p
+        # an orientation the participant cannot turn (HITL-D's assistance sets it) is not waited for
+        can_turn = any(m.rotates().any() for m in models)
         aligning = phase.name in DESCENTS and e_p[2] < 0 and (
-            np.linalg.norm(e_r) > tol_r or off_side)
+            (can_turn and np.linalg.norm(e_r) > tol_r) or off_side)
         if aligning:  # line the hand up above the object or the hole, then go down
             e_p = np.array([e_p[0], e_p[1], 0.0])
             if off_side:  # move over first, turn about the vertical after (steering turns it)

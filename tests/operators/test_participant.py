@@ -122,3 +122,12 @@ def test_stopped_on_the_way_down_it_lifts_and_tries_again():
     lowest = np.flatnonzero(heights <= 0.15 + 1e-9)[0]
     # lifted towards 2 cm above where it stopped (reached within the retreat's 1 cm tolerance)
     assert heights[lowest:].max() > 0.15 + 0.009
+
+
+def test_an_orientation_it_cannot_turn_is_not_waited_for():
+    """Shared orientation (the assistance holds the tool): the participant goes down regardless."""
+    start = Rotation.from_euler("z", np.radians(30.0)) * DOWN
+    heights, rotation, _ = _descend("shared_orientation", start, DOWN, [0.5, 0.0, 0.2],
+                                    [0.5, 0.0, 0.12], seconds=8.0)
+    assert np.degrees((rotation.inv() * start).magnitude()) < 1.0  # nobody turned it
+    assert heights[-1] < 0.13
