@@ -121,7 +121,7 @@ def test_zero_input_holds_position_while_the_policy_rotates(checkpoint):
         end = scene.robot_state()
         moved = np.linalg.norm(end.ee_position - start.ee_position)
         rotated = np.degrees((Rotation.from_quat(end.ee_quaternion) * r0.inv()).magnitude())
-        assert moved <= 0.002, moved
+        assert moved <= 0.005, moved  # the arm rotates in place within 5 mm (docs/simulation.md)
         assert rotated > 2.0, rotated
         assert controller.mode_switches == 0
         # queried every 3 ticks (30 Hz / 10 Hz), the held target's latency logged per tick
