@@ -400,11 +400,14 @@ class SimulatedParticipant:
                     self._key, self._target = None, None
                     self._phases_done += 1
                     self._progress()
-            pos = np.asarray(state.ee_position, dtype=float)
-            self._retreat = Phase("lift", phase.object, pos + [0.0, 0.0, RETREAT_M], None, None,
-                                  0.02, 180.0)
+            self._lift_hand(state, phase.object, RETREAT_M, 0.02)
             return self._emit({}, {})
         return self._emit({}, {BUTTON_GRIPPER_OPEN: True})
+
+    def _lift_hand(self, state: RobotState, obj: str, height_m: float, tolerance_m: float) -> None:
+        """Lift the hand straight up by ``height_m`` before going on (any orientation will do)."""
+        target = np.asarray(state.ee_position, dtype=float) + [0.0, 0.0, height_m]
+        self._retreat = Phase("lift", obj, target, None, None, tolerance_m, 180.0)
 
     # ------------------------------------------------------------------ moving
     def _models(self, state: RobotState) -> list[ModeModel]:
@@ -483,9 +486,7 @@ class SimulatedParticipant:
                 # stopped on the way down (an edge of the hole, the object's top): lift, line up again
                 self.events.append(("jammed", {"phase": phase.name, "object": phase.object}))
                 self._blocked = {}
-                self._retreat = Phase("lift", phase.object,
-                                      np.asarray(state.ee_position, float) + [0.0, 0.0, JAM_LIFT_M],
-                                      None, None, 0.01, 180.0)
+                self._lift_hand(state, phase.object, JAM_LIFT_M, 0.01)
                 return self._emit({}, grip)
         if cmd is not None and t < cmd.until_s:
             self._predicted.append((t, cmd.predicted))
