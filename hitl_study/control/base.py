@@ -7,11 +7,13 @@ Controllers import the device-state type but no device, and nothing of the study
 
 from __future__ import annotations
 
+import copy
 import math
 import types
 import typing
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
@@ -232,6 +234,43 @@ class Controller(ABC):
             angular=np.clip(np.asarray(cmd.angular, dtype=float), -ang_cap, ang_cap),
             gripper=float(np.clip(cmd.gripper, -1.0, 1.0)),
         )
+
+    @property
+    def in_what_if(self) -> bool:
+        """Whether the current :meth:`step` is a hypothetical one (inside :meth:`what_if`)."""
+        return self.__dict__.get("_what_if", False)
+
+    @contextmanager
+    def what_if(self) -> Iterator[Controller]:
+        """Steps taken inside are hypothetical: afterwards the controller is as it was.
+
+        Mode, switch count, button history and filter states are restored on exit. A controller
+        with state outside itself (an orientation source, a policy) checks :attr:`in_what_if` and
+        holds its last result instead of advancing that state: probing "what would this axis do"
+        must neither cost a policy query nor shift the policy's cadence.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> state = RobotState(np.array([0.5, 0.0, 0.2]), np.array([1.0, 0.0, 0.0, 0.0]),
+        ...                    np.zeros(7), np.zeros(7), 1.0)
+        >>> ctrl = make_controller("cartesian")
+        >>> with ctrl.what_if():
+        ...     _ = ctrl.step(DeviceState(axes={}, buttons={"mode": True}), state)
+        ...     ctrl.mode
+        1
+        >>> ctrl.mode, ctrl.mode_switches
+        (0, 0)
+        """
+        saved = {k: copy.copy(v) if isinstance(v, (dict, list, set)) else v
+                 for k, v in vars(self).items()}
+        self._what_if = True
+        try:
+            yield self
+        finally:
+            state = vars(self)
+            state.clear()
+            state.update(saved)
 
     def close(self) -> None:
         """Release resources (background threads); the base has none."""

@@ -179,6 +179,7 @@ class SharedOrientationController(Controller):
         self.close()
         if hasattr(self.source, "reset"):
             self.source.reset()
+        self._last_target: tuple[np.ndarray | None, float] = (None, math.nan)  # the last real target
         self.latencies_s: list[float] = []
         self.targets_used: list[bool] = []
 
@@ -206,8 +207,10 @@ class SharedOrientationController(Controller):
         angular = ang_cap * np.array([device.axis(AXIS_RY), -device.axis(AXIS_RX),
                                       -device.axis(AXIS_RZ)])
         target, latency = (None, math.nan)
-        if self.assistance:
-            target, latency = self._target(state)
+        if self.assistance and self.in_what_if:  # a probe: the source is not asked (nor advanced)
+            target, latency = self._last_target
+        elif self.assistance:
+            target, latency = self._last_target = self._target(state)
         if target is not None:
             current = Rotation.from_quat(state.ee_quaternion).as_matrix()
             angular = angular + orientation_law(

@@ -10,7 +10,6 @@ on its own, such as an assistance's rotation or a keep-flat loop, cancels). The 
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,17 +56,6 @@ class ModeModel:
         return np.linalg.norm(self.angular, axis=0) > 1e-6
 
 
-def _snapshot(controller: Controller) -> dict:
-    return {k: copy.copy(v) if isinstance(v, (dict, list, set)) else v
-            for k, v in vars(controller).items()}
-
-
-def _restore(controller: Controller, saved: dict) -> None:
-    state = vars(controller)
-    state.clear()
-    state.update(saved)
-
-
 def probe_mode(controller: Controller, mode: int, state: RobotState, axes: tuple[str, ...],
                buttons: dict[str, bool]) -> ModeModel:
     """Probe ``mode`` of ``controller`` at ``state``, restoring the controller afterwards.
@@ -87,8 +75,7 @@ def probe_mode(controller: Controller, mode: int, state: RobotState, axes: tuple
     -------
     ModeModel
     """
-    saved = _snapshot(controller)
-    try:
+    with controller.what_if():
         controller.mode = mode
         base = controller.step(DeviceState(axes={}, buttons=buttons), state)
         lin = np.zeros((3, len(axes)))
@@ -106,8 +93,6 @@ def probe_mode(controller: Controller, mode: int, state: RobotState, axes: tuple
                 # response (|a| - d) / (1 - d): ratio at a = 0.75 gives d
                 dead[j] = float(np.clip((_PROBE_LOW - ratio) / (1.0 - ratio), 0.0, 0.9)) \
                     if ratio < 1.0 else 0.0
-    finally:
-        _restore(controller, saved)
     return ModeModel(mode, tuple(axes), lin, ang, dead)
 
 

@@ -59,6 +59,34 @@ def test_probing_point_and_go_learns_the_twist_dead_zone_and_keeps_its_filter_st
     assert ctrl._last_tilt == before
 
 
+class _CountingSource:
+    """An orientation source that counts how often it is asked (a policy query costs ~10 ms)."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def target(self, observation):
+        self.calls += 1
+        return np.eye(3)
+
+
+def test_probing_shared_control_neither_queries_its_source_nor_shifts_its_cadence():
+    from hitl_study.control.shared import SharedOrientationController
+
+    source = _CountingSource()
+    ctrl = SharedOrientationController(source=source)
+    ctrl.step(DeviceState(), _state())
+    assert source.calls == 1
+    model = probe_mode(ctrl, 0, _state(), ("x", "y", "twist"), {})
+    assert source.calls == 1  # seven hypothetical steps, no query
+    np.testing.assert_allclose(model.linear[:, 1], [0.05, 0.0, 0.0], atol=1e-9)
+    # the probe saw the held target: the law's turn is in every step, so no axis appears to rotate
+    assert not model.rotates().any()
+    assert len(ctrl.latencies_s) == 1
+    ctrl.step(DeviceState(), _state())
+    assert source.calls == 2
+
+
 def _experience(time_s, outcome="success", resets=0, switches=4):
     trials = tuple(TrialResult(k, outcome, time_s, resets, 0, switches) for k in (1, 2, 3))
     return BlockExperience("cartesian", "unstack", trials, 180.0)
