@@ -43,10 +43,15 @@ GRASP_GIVE_UP_S = 3.5  # closing this long without holding the object: a failed 
 RETREAT_M = 0.06  # after letting go, lift the hand clear before the next step
 JAM_LIFT_M = 0.02  # stopped on the way down: lift this much and line up again
 STEER_SATURATION_RAD = np.radians(25.0)
+STEER_PROGRESS_RAD = np.radians(5.0)  # turning the travel direction this much nearer is progress
 # Phases that end in contact below the hand -> the lateral error (in phase tolerances) beyond
 # which the participant stops going down and lines up first: a hole's clearance allows no more
 # than the tolerance; a grasp or a placement can be corrected a little on the way down.
 DESCENTS = {"grasp": 2.0, "insert": 1.0, "place": 2.0}
+# Once lined up and going down, a person does not stop for an error this much smaller than what
+# made them line up (hysteresis): perceiving 2 deg against a 2 deg tolerance is a coin toss.
+GOING_DOWN_SLACK = 1.5
+PERCEPTION_TAU_S = 0.5  # how long a misjudged distance or angle persists (correlation time)
 _DONE, _SWITCH = 0.8, 1.0  # reducible error (in phase tolerances) below which a mode is "done"
 
 
@@ -151,6 +156,7 @@ class SimulatedParticipant:
         self._trial_counter += 1
         self.rng = np.random.default_rng([self.seed, int(seed) & 0xFFFFFFFF, self._trial_counter])
         self.t = 0.0
+        self._noise, self._noise_t = self.rng.normal(0.0, 1.0, 6), 0.0  # perception noise state
         self.after_reset()
 
     def after_reset(self) -> None:
@@ -167,12 +173,14 @@ class SimulatedParticipant:
         self._slip_until = -1.0
         self._buttons: dict[str, bool] = {}
         self._best_error = np.inf
+        self._best_steer = np.inf  # smallest steering misalignment since the last progress, rad
         self._last_progress = self.t
         self._phases_done = 0
         self._seen: deque = deque()  # (t, position, rotation) as perceived
         self._predicted: deque = deque()  # (t, predicted twist in comparison units)
         self._blocked: dict[tuple[int, int], float] = {}  # (mode, axis) -> blocked until t
         self._backoff: _Command | None = None
+        self._going_down: tuple[str, str] | None = None  # the descent lined up for, (phase, object)
         self._last_mode: int | None = None
         self.wants_reset = False
 
@@ -192,10 +200,15 @@ class SimulatedParticipant:
 
     def _noisy(self, e_p: np.ndarray, e_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.params
+        # a misjudgement of a scene persists while one looks at it: the noise is an
+        # Ornstein-Uhlenbeck process (unit variance, correlation time PERCEPTION_TAU_S)
+        decay = np.exp(-max(self.t - self._noise_t, 0.0) / PERCEPTION_TAU_S)
+        self._noise = decay * self._noise + np.sqrt(1.0 - decay**2) * self.rng.normal(0.0, 1.0, 6)
+        self._noise_t = self.t
         # per direction (Weber): the height above a hole does not blur how far off to the side it is
         sd_p = p.perception_noise_m + 0.03 * np.abs(e_p)
         sd_r = np.radians(p.perception_noise_deg) + 0.03 * np.linalg.norm(e_r)
-        return e_p + self.rng.normal(0, sd_p, 3), e_r + self.rng.normal(0, sd_r / np.sqrt(3), 3)
+        return e_p + sd_p * self._noise[:3], e_r + sd_r / np.sqrt(3) * self._noise[3:]
 
     # ------------------------------------------------------------------ plan tracking
     def _current(self, state: RobotState, plan: list[Phase]) -> Phase | None:
@@ -225,6 +238,7 @@ class SimulatedParticipant:
     def _progress(self) -> None:
         self._last_progress = self.t
         self._best_error = np.inf
+        self._best_steer = np.inf
 
     # ------------------------------------------------------------------ noticing a robot that does not follow
     def _watch(self, state: RobotState) -> None:
@@ -407,6 +421,7 @@ class SimulatedParticipant:
     def _lift_hand(self, state: RobotState, obj: str, height_m: float, tolerance_m: float) -> None:
         """Lift the hand straight up by ``height_m`` before going on (any orientation will do)."""
         target = np.asarray(state.ee_position, dtype=float) + [0.0, 0.0, height_m]
+        self._going_down = None
         self._retreat = Phase("lift", obj, target, None, None, tolerance_m, 180.0)
 
     # ------------------------------------------------------------------ moving
@@ -497,11 +512,16 @@ class SimulatedParticipant:
         mode = self.controller.mode
         blocked = {j: sign for (m, j), sign in self._blocked.items() if m == mode}
         scale = np.array([tol_p] * 3 + [tol_r] * 3)
-        off_side = phase.name in DESCENTS and np.hypot(e_p[0], e_p[1]) > DESCENTS[phase.name] * tol_p
+        key = (phase.name, phase.object)
+        slack = GOING_DOWN_SLACK if self._going_down == key else 1.0
+        off_side = phase.name in DESCENTS and (
+            np.hypot(e_p[0], e_p[1]) > DESCENTS[phase.name] * tol_p * slack)
         # an orientation the participant cannot turn (HITL-D's assistance sets it) is not waited for
         can_turn = any(m.rotates().any() for m in models)
         aligning = phase.name in DESCENTS and e_p[2] < 0 and (
-            (can_turn and np.linalg.norm(e_r) > tol_r) or off_side)
+            (can_turn and np.linalg.norm(e_r) > tol_r * slack) or off_side)
+        if phase.name in DESCENTS:
+            self._going_down = None if aligning else key
         if aligning:  # line the hand up above the object or the hole, then go down
             e_p = np.array([e_p[0], e_p[1], 0.0])
             if off_side:  # move over first, turn about the vertical after (steering turns it)
@@ -542,6 +562,9 @@ class SimulatedParticipant:
         fixed = {}
         if steer_now is not None:
             j, angle = steer_now
+            if abs(angle) < self._best_steer - STEER_PROGRESS_RAD:  # turning towards it is progress
+                self._best_steer = abs(angle)
+                self._last_progress = t
             fixed[j] = float(np.clip(angle / STEER_SATURATION_RAD, -1, 1)) * p.max_deflection
             # turn first, then go: driving on while far off course circles around the target
             desired[:2] *= max(0.0, np.cos(angle)) ** 4
@@ -553,7 +576,9 @@ class SimulatedParticipant:
         axes = {a: float(v) for a, v in zip(model.axes, values) if v != 0.0}
         predicted = model.matrix @ u
         signs = {j: float(np.sign(v)) for j, v in enumerate(u) if abs(v) > 0.05}
-        if error < p.near_factor:  # close in: a short correction, then wait and look
+        # a turn of the travel direction beyond the stick's saturation is a gross movement
+        turning = steer_now is not None and abs(steer_now[1]) > STEER_SATURATION_RAD
+        if error < p.near_factor and not turning:  # close in: a short correction, then wait and look
             self._command = _Command(axes, t + p.burst_s, t + p.burst_s + p.wait_s, predicted, signs)
         else:
             self._command = _Command(axes, t + p.decision_interval_s, t + p.decision_interval_s,

@@ -131,3 +131,63 @@ def test_an_orientation_it_cannot_turn_is_not_waited_for():
                                     [0.5, 0.0, 0.12], seconds=8.0)
     assert np.degrees((rotation.inv() * start).magnitude()) < 1.0  # nobody turned it
     assert heights[-1] < 0.13
+
+
+def _drive_ideal_arm(participant, controller, plan, position, rotation, seconds, perturb=None):
+    """Run on an ideal arm; ``perturb(k, position, rotation)`` may change the pose before a tick."""
+    position, dt, log = np.asarray(position, float), 1.0 / HZ, []
+    for k in range(int(seconds * HZ)):
+        if perturb is not None:
+            position, rotation = perturb(k, position, rotation)
+        state = _state(position, rotation, t=k * dt)
+        device = participant.act(state, plan)
+        cmd = controller.step(device, state)
+        position = position + np.asarray(cmd.linear) * dt
+        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)
+        log.append((position.copy(), rotation, device, controller.mode_switches,
+                    [kind for kind, _ in participant.take_events()]))
+    return log
+
+
+def test_point_and_go_turns_the_travel_direction_in_one_movement_and_gets_there():
+    """Pointing down, the target is to the side: turn the wrist (continuously), drive, done."""
+    participant, controller = _participant("point_and_go")
+    start = np.array([0.5, 0.0, 0.2])
+    # forward is the tool -y axis projected (here base y); the target is 12 mm along base x (2 tolerances: near)
+    plan = [Phase("approach", "cube", start + [0.012, 0.0, 0.0], DOWN.as_quat(), "open", 0.006,
+                  10.0, yaw_period=np.pi / 2)]
+    log = _drive_ideal_arm(participant, controller, plan, start, DOWN, seconds=20.0)
+    done = [k for k, entry in enumerate(log) if "phase_done" in entry[4]]
+    assert done, "the approach was never finished"
+    assert not participant.wants_reset
+    # the turn: from the first sweep until the heading is within 25 deg of the target's direction
+    yaw = np.array([abs(np.degrees((DOWN.inv() * entry[1]).magnitude())) for entry in log])
+    first = next(k for k, entry in enumerate(log) if abs(entry[2].axis("x")) > 0.05)
+    turned = first + int(np.argmax(yaw[first:] > 65.0))
+    assert turned > first, "the wrist never turned towards the target"
+    sweeping = [abs(entry[2].axis("x")) > 0.05 for entry in log[first:turned]]
+    assert np.mean(sweeping) > 0.8  # one movement, not move-and-wait bursts
+    assert np.linalg.norm(log[done[0]][0] - plan[0].target_position) < 0.006 + 0.003
+
+
+def test_going_down_it_does_not_stop_for_an_error_just_over_the_tolerance():
+    """Lined up and on the way down, a 1.2-tolerance turn of the hand is corrected afterwards."""
+    participant, controller = _participant("cartesian")
+    start = np.array([0.5, 0.0, 0.2])
+    plan = [Phase("grasp", "cube", np.array([0.5, 0.0, 0.10]), DOWN.as_quat(), "close", 0.006,
+                  5.0)]
+    nudge = Rotation.from_euler("z", np.radians(6.0))  # 1.2 x the 5 deg tolerance
+
+    def perturb(k, position, rotation):
+        if position[2] < 0.16 and not getattr(perturb, "done", False):
+            perturb.done, perturb.at = True, k
+            return position, nudge * rotation
+        return position, rotation
+
+    log = _drive_ideal_arm(participant, controller, plan, start, DOWN, seconds=12.0, perturb=perturb)
+    assert getattr(perturb, "done", False)
+    heights = np.array([entry[0][2] for entry in log])
+    bottom = perturb.at + int(np.argmax(heights[perturb.at:] < 0.10 + 0.006))
+    assert bottom > perturb.at, "it never got down"
+    # no switch to the orientation mode between the nudge and the bottom
+    assert log[bottom][3] == log[perturb.at][3]
