@@ -172,7 +172,7 @@ class SimulatedParticipant:
         self._slip_at: float | None = None
         self._slip_until = -1.0
         self._buttons: dict[str, bool] = {}
-        self._best_error = np.inf
+        self._best_error = np.full(2, np.inf)  # smallest (position, orientation) error, tolerances
         self._best_steer = np.inf  # smallest steering misalignment since the last progress, rad
         self._last_progress = self.t
         self._phases_done = 0
@@ -181,6 +181,7 @@ class SimulatedParticipant:
         self._blocked: dict[tuple[int, int], float] = {}  # (mode, axis) -> blocked until t
         self._backoff: _Command | None = None
         self._going_down: tuple[str, str] | None = None  # the descent lined up for, (phase, object)
+        self._descent_start: tuple[tuple[str, str], float] | None = None  # (phase key, hand z)
         self._last_mode: int | None = None
         self.wants_reset = False
 
@@ -237,7 +238,7 @@ class SimulatedParticipant:
 
     def _progress(self) -> None:
         self._last_progress = self.t
-        self._best_error = np.inf
+        self._best_error = np.full(2, np.inf)
         self._best_steer = np.inf
 
     # ------------------------------------------------------------------ noticing a robot that does not follow
@@ -349,10 +350,13 @@ class SimulatedParticipant:
         e_p, e_r = self._noisy(*phase_errors(phase, state, self.symmetric_grasps))
         tol_p = phase.position_tolerance_m
         tol_r = np.radians(phase.orientation_tolerance_deg)
-        error = max(np.linalg.norm(e_p) / tol_p, np.linalg.norm(e_r) / tol_r if
-                    phase.target_quaternion is not None else 0.0)
-        if error < self._best_error * 0.9:
-            self._best_error = error
+        errors = np.array([np.linalg.norm(e_p) / tol_p, np.linalg.norm(e_r) / tol_r if
+                           phase.target_quaternion is not None else 0.0])
+        error = float(errors.max())
+        # progress in either: getting there while turned away (and turning back after) is progress
+        better = (errors < self._best_error * 0.9) & (errors > 1.0)
+        if better.any():
+            self._best_error = np.minimum(self._best_error, errors)
             self._last_progress = t
         if error < 1.0:
             self._command = None
@@ -421,7 +425,7 @@ class SimulatedParticipant:
     def _lift_hand(self, state: RobotState, obj: str, height_m: float, tolerance_m: float) -> None:
         """Lift the hand straight up by ``height_m`` before going on (any orientation will do)."""
         target = np.asarray(state.ee_position, dtype=float) + [0.0, 0.0, height_m]
-        self._going_down = None
+        self._going_down = self._descent_start = None
         self._retreat = Phase("lift", obj, target, None, None, tolerance_m, 180.0)
 
     # ------------------------------------------------------------------ moving
@@ -497,8 +501,12 @@ class SimulatedParticipant:
             pushed_down = cmd is not None and cmd.predicted[2] < -0.5  # > 5 mm/s down
             self._on_stall()
             cmd = None
-            if pushed_down and phase.name in DESCENTS and e_p[2] < 0:
-                # stopped on the way down (an edge of the hole, the object's top): lift, line up again
+            start = self._descent_start
+            inside = (start is not None and start[0] == (phase.name, phase.object)
+                      and state.ee_position[2] < start[1] - JAM_LIFT_M / 2)
+            if (pushed_down or inside) and phase.name in DESCENTS and e_p[2] < 0:
+                # stopped on the way down (an edge of the hole, the object's top), or caught
+                # turning down there (the cross in the hole's mouth): lift, line up again
                 self.events.append(("jammed", {"phase": phase.name, "object": phase.object}))
                 self._blocked = {}
                 self._lift_hand(state, phase.object, JAM_LIFT_M, 0.01)
@@ -522,6 +530,8 @@ class SimulatedParticipant:
             (can_turn and np.linalg.norm(e_r) > tol_r * slack) or off_side)
         if phase.name in DESCENTS:
             self._going_down = None if aligning else key
+            if not aligning and (self._descent_start is None or self._descent_start[0] != key):
+                self._descent_start = (key, float(state.ee_position[2]))
         if aligning:  # line the hand up above the object or the hole, then go down
             e_p = np.array([e_p[0], e_p[1], 0.0])
             if off_side:  # move over first, turn about the vertical after (steering turns it)

@@ -191,3 +191,16 @@ def test_going_down_it_does_not_stop_for_an_error_just_over_the_tolerance():
     assert bottom > perturb.at, "it never got down"
     # no switch to the orientation mode between the nudge and the bottom
     assert log[bottom][3] == log[perturb.at][3]
+
+
+def test_getting_there_while_turned_away_is_progress():
+    """A long drive with a larger turn still to make is not "stuck" (no reset asked for)."""
+    participant, controller = _participant("cartesian")
+    start = np.array([0.0, 0.0, 0.2])
+    turned = Rotation.from_euler("z", np.radians(170.0)) * DOWN  # 85 tolerances to turn
+    plan = [Phase("transport", "cube", start + [0.9, 0.0, 0.0], turned.as_quat(), None, 0.02, 2.0)]
+    p = participant.params
+    log = _drive_ideal_arm(participant, controller, plan, start, DOWN,
+                           seconds=p.stuck_after_s + 6.0)
+    assert np.linalg.norm(log[-1][0] - plan[0].target_position) < 0.05  # it drove all the way ...
+    assert not participant.wants_reset  # ... and never thought itself stuck
