@@ -361,7 +361,7 @@ class SimulatedParticipant:
         if error < 1.0:
             self._command = None
             return self._reached(state, plan, phase)
-        return self._move(state, phase, e_p, e_r, tol_p, tol_r, error)
+        return self._move(state, plan, phase, e_p, e_r, tol_p, tol_r, error)
 
     def _reached(self, state: RobotState, plan: list[Phase], phase: Phase) -> DeviceState:
         if phase is self._retreat:
@@ -490,8 +490,8 @@ class SimulatedParticipant:
             coef = lsq_linear(cols, e, bounds=(lo, hi)).x
         return float(np.linalg.norm(cols @ coef))
 
-    def _move(self, state: RobotState, phase: Phase, e_p: np.ndarray, e_r: np.ndarray,
-              tol_p: float, tol_r: float, error: float) -> DeviceState:
+    def _move(self, state: RobotState, plan: list[Phase], phase: Phase, e_p: np.ndarray,
+              e_r: np.ndarray, tol_p: float, tol_r: float, error: float) -> DeviceState:
         p, t = self.params, self.t
         grip = {}
         if phase.gripper == "open" and state.gripper_opening < 0.9 and state.grasped_object is None:
@@ -501,6 +501,11 @@ class SimulatedParticipant:
             pushed_down = cmd is not None and cmd.predicted[2] < -0.5  # > 5 mm/s down
             self._on_stall()
             cmd = None
+            if (phase.name in DESCENTS and abs(e_p[2]) < tol_p
+                    and np.hypot(e_p[0], e_p[1]) < DESCENTS[phase.name] * GOING_DOWN_SLACK * tol_p):
+                # down at the depth and it will not move: seated (the hole holds it), done
+                self.events.append(("seated", {"phase": phase.name, "object": phase.object}))
+                return self._reached(state, plan, phase)
             start = self._descent_start
             inside = (start is not None and start[0] == (phase.name, phase.object)
                       and state.ee_position[2] < start[1] - JAM_LIFT_M / 2)

@@ -133,13 +133,17 @@ def test_an_orientation_it_cannot_turn_is_not_waited_for():
     assert heights[-1] < 0.13
 
 
-def _drive_ideal_arm(participant, controller, plan, position, rotation, seconds, perturb=None):
+def _drive_ideal_arm(participant, controller, plan, position, rotation, seconds, perturb=None,
+                     holding=None):
     """Run on an ideal arm; ``perturb(k, position, rotation)`` may change the pose before a tick."""
     position, dt, log = np.asarray(position, float), 1.0 / HZ, []
     for k in range(int(seconds * HZ)):
         if perturb is not None:
             position, rotation = perturb(k, position, rotation)
         state = _state(position, rotation, t=k * dt)
+        if holding is not None:
+            state = RobotState(state.ee_position, state.ee_quaternion, state.joint_positions,
+                               state.joint_velocities, 0.5, state.time_s, holding)
         device = participant.act(state, plan)
         cmd = controller.step(device, state)
         position = position + np.asarray(cmd.linear) * dt
@@ -204,3 +208,28 @@ def test_getting_there_while_turned_away_is_progress():
                            seconds=p.stuck_after_s + 6.0)
     assert np.linalg.norm(log[-1][0] - plan[0].target_position) < 0.05  # it drove all the way ...
     assert not participant.wants_reset  # ... and never thought itself stuck
+
+
+def test_down_at_the_depth_and_held_by_the_hole_it_counts_as_seated_and_lets_go():
+    """The hole turns the object 12 deg (6 tolerances) at the bottom and holds it there."""
+    participant, controller = _participant("cartesian")
+    start = np.array([0.5, 0.0, 0.2])
+    bottom = np.array([0.5, 0.0, 0.10])
+    plan = [Phase("insert", "cross", bottom, DOWN.as_quat(), None, 0.003, 2.0),
+            Phase("release", "cross", bottom, DOWN.as_quat(), "open", 0.01, 2.0)]
+    held = Rotation.from_euler("z", np.radians(12.0)) * DOWN
+
+    floor = bottom[2] + 0.002  # the hole's end is 2 mm short of the plan's depth (within 3 mm)
+
+    def hole(k, position, rotation):
+        if position[2] < floor + 0.001:  # in the hole: no lower, and no turning
+            return np.array([position[0], position[1], max(position[2], floor)]), held
+        return position, rotation
+
+    log = _drive_ideal_arm(participant, controller, plan, start, DOWN, seconds=20.0, perturb=hole,
+                           holding="cross")
+    events = [kind for entry in log for kind in entry[4]]
+    assert "seated" in events
+    seated = next(k for k, entry in enumerate(log) if "seated" in entry[4])
+    assert any(entry[2].button("gripper_open") for entry in log[seated:])  # then it let go
+    assert "jammed" not in events[: events.index("seated")]

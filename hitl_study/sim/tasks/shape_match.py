@@ -141,7 +141,7 @@ class ShapeMatch(Task):
             Phase("lift", "cross", lift_pos, tool_rot.as_quat(), None, 0.02, 10.0),
             Phase("transport", "cross", above, tool_rot.as_quat(), None, 0.01, 10.0),
             # lined up over the hole within the clearance, then straight down
-            Phase("orient", "cross", above, q, None, CLEARANCE, tol),
+            Phase("orient", "cross", above, q, None, 2 * CLEARANCE, tol),
             Phase("insert", "cross", inserted, q, None, CLEARANCE, tol),
             Phase("release", "cross", inserted, q, "open", 0.01, tol),
         ]
