@@ -135,6 +135,8 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from hitl_study.study.store import Store
+
     ids = participant_ids(participants)
     total = _total_trials(protocol_path) * len(ids)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -151,6 +153,8 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
                 if ": " in line and " trial " in line:
                     progress.advance(bar)
 
+        with Store(data_dir):  # create it here, once, before workers open it side by side
+            pass
         if jobs <= 1:
             for pid in ids:
                 results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, queue)

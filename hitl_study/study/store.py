@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
+import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -24,6 +25,7 @@ from hitl_study.errors import UserInputError
 
 SCHEMA_VERSION = 1
 DB_NAME = "study.sqlite"
+OPEN_TIMEOUT_S = 60.0  # how long opening waits for another process that holds the store
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -156,15 +158,32 @@ class Store:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self.path = self.data_dir / DB_NAME
         self.trajectory_dir = self.data_dir / "trajectories"
-        try:
-            self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            self.db.row_factory = sqlite3.Row
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=FULL")
-            self.db.execute("PRAGMA foreign_keys=ON")
-            self._migrate()
-        except sqlite3.DatabaseError as exc:
-            raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
+        deadline = time.monotonic() + OPEN_TIMEOUT_S
+        while True:
+            try:
+                self._open()
+                break
+            except sqlite3.OperationalError as exc:
+                # switching a new file to WAL needs it alone: a process opening it at the same
+                # moment can be told "locked" at once, whatever the busy timeout
+                if "locked" not in str(exc) and "busy" not in str(exc):
+                    raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
+                self.db.close()
+                if time.monotonic() > deadline:
+                    raise UserInputError(
+                        f"store is locked by another process for over {OPEN_TIMEOUT_S:.0f} s",
+                        path=self.path) from None
+                time.sleep(0.1)
+            except sqlite3.DatabaseError as exc:
+                raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
+
+    def _open(self) -> None:
+        self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+        self.db.row_factory = sqlite3.Row
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("PRAGMA synchronous=FULL")
+        self.db.execute("PRAGMA foreign_keys=ON")
+        self._migrate()
 
     # --- schema -------------------------------------------------------------------------------
     def _migrate(self) -> None:
