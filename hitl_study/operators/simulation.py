@@ -153,8 +153,7 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
                 if ": " in line and " trial " in line:
                     progress.advance(bar)
 
-        with Store(data_dir):  # create it here, once, before workers open it side by side
-            pass
+        Store(data_dir).close()  # create it here, once, before workers open it side by side
         if jobs <= 1:
             for pid in ids:
                 results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, queue)
