@@ -84,22 +84,45 @@ def test_a_symmetric_grasp_is_taken_by_the_nearest_equivalent_yaw():
     assert np.degrees(np.linalg.norm(plain)) == pytest.approx(80.0, abs=1e-6)
 
 
+def _drive_ideal_arm(participant, controller, plan, position, rotation, seconds, perturb=None,
+                     holding=None):
+    """Run on an ideal arm that does exactly what the controller asks.
+
+    ``perturb(k, position, rotation) -> (position, rotation)`` is the world acting on the arm after
+    each tick's motion (a floor it cannot go below, a hole that holds it, a nudge); ``holding``
+    names the object in the hand. Returns per tick (position, rotation, device state, mode
+    switches, events).
+    """
+    position, dt, log = np.asarray(position, float), 1.0 / HZ, []
+    for k in range(int(seconds * HZ)):
+        state = _state(position, rotation, t=k * dt)
+        if holding is not None:
+            state = RobotState(state.ee_position, state.ee_quaternion, state.joint_positions,
+                               state.joint_velocities, 0.5, state.time_s, holding)
+        device = participant.act(state, plan)
+        cmd = controller.step(device, state)
+        position = position + np.asarray(cmd.linear) * dt
+        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)
+        if perturb is not None:
+            position, rotation = perturb(k, position, rotation)
+        log.append((position.copy(), rotation, device, controller.mode_switches,
+                    [kind for kind, _ in participant.take_events()]))
+    return log
+
+
 def _descend(method, rotation, target_rotation, position, target, seconds, stuck_below=None):
-    """Run a participant on an ideal arm (optionally one that cannot go below ``stuck_below``)."""
+    """A grasp descent on an ideal arm (optionally one that cannot go below ``stuck_below``)."""
     participant, controller = _participant(method)
     plan = [Phase("grasp", "cube", np.asarray(target, float), target_rotation.as_quat(), "close",
                   0.006, 5.0)]
-    position, dt, heights, events = np.asarray(position, float), 1.0 / HZ, [], []
-    for k in range(int(seconds * HZ)):
-        state = _state(position, rotation, t=k * dt)
-        cmd = controller.step(participant.act(state, plan), state)
-        position = position + np.asarray(cmd.linear) * dt
-        if stuck_below is not None:
-            position[2] = max(position[2], stuck_below)
-        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)
-        heights.append(position[2])
-        events += [kind for kind, _ in participant.take_events()]
-    return np.array(heights), rotation, events
+
+    def floor(k, position, rotation):
+        return np.array([position[0], position[1], max(position[2], stuck_below)]), rotation
+
+    log = _drive_ideal_arm(participant, controller, plan, position, rotation, seconds,
+                           perturb=floor if stuck_below is not None else None)
+    heights = np.array([entry[0][2] for entry in log])
+    return heights, log[-1][1], [kind for entry in log for kind in entry[4]]
 
 
 def test_the_hand_is_lined_up_before_it_goes_down():
@@ -133,31 +156,12 @@ def test_an_orientation_it_cannot_turn_is_not_waited_for():
     assert heights[-1] < 0.13
 
 
-def _drive_ideal_arm(participant, controller, plan, position, rotation, seconds, perturb=None,
-                     holding=None):
-    """Run on an ideal arm; ``perturb(k, position, rotation)`` may change the pose before a tick."""
-    position, dt, log = np.asarray(position, float), 1.0 / HZ, []
-    for k in range(int(seconds * HZ)):
-        if perturb is not None:
-            position, rotation = perturb(k, position, rotation)
-        state = _state(position, rotation, t=k * dt)
-        if holding is not None:
-            state = RobotState(state.ee_position, state.ee_quaternion, state.joint_positions,
-                               state.joint_velocities, 0.5, state.time_s, holding)
-        device = participant.act(state, plan)
-        cmd = controller.step(device, state)
-        position = position + np.asarray(cmd.linear) * dt
-        rotation = rotation * Rotation.from_rotvec(np.asarray(cmd.angular) * dt)
-        log.append((position.copy(), rotation, device, controller.mode_switches,
-                    [kind for kind, _ in participant.take_events()]))
-    return log
-
-
 def test_point_and_go_turns_the_travel_direction_in_one_movement_and_gets_there():
     """Pointing down, the target is to the side: turn the wrist (continuously), drive, done."""
     participant, controller = _participant("point_and_go")
     start = np.array([0.5, 0.0, 0.2])
-    # forward is the tool -y axis projected (here base y); the target is 12 mm along base x (2 tolerances: near)
+    # forward is the tool -y axis projected (here base y); the target is 12 mm along base x
+    # (2 tolerances: close enough for move-and-wait, were it not a turn)
     plan = [Phase("approach", "cube", start + [0.012, 0.0, 0.0], DOWN.as_quat(), "open", 0.006,
                   10.0, yaw_period=np.pi / 2)]
     log = _drive_ideal_arm(participant, controller, plan, start, DOWN, seconds=20.0)
