@@ -168,7 +168,6 @@ class Store:
                 # moment can be told "locked" at once, whatever the busy timeout
                 if "locked" not in str(exc) and "busy" not in str(exc):
                     raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
-                self.db.close()
                 if time.monotonic() > deadline:
                     raise UserInputError(
                         f"store is locked by another process for over {OPEN_TIMEOUT_S:.0f} s",
@@ -179,11 +178,15 @@ class Store:
 
     def _open(self) -> None:
         self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        self.db.row_factory = sqlite3.Row
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=FULL")
-        self.db.execute("PRAGMA foreign_keys=ON")
-        self._migrate()
+        try:
+            self.db.row_factory = sqlite3.Row
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=FULL")
+            self.db.execute("PRAGMA foreign_keys=ON")
+            self._migrate()
+        except BaseException:
+            self.db.close()  # a refused or wrong store leaves no connection behind
+            raise
 
     # --- schema -------------------------------------------------------------------------------
     def _migrate(self) -> None:
