@@ -17,6 +17,7 @@ REFERENCE sections 2-3; docs/policy.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -37,6 +38,7 @@ from hitl_study.control.scene_observation import (
 from hitl_study.control.shared import SharedOrientationConfig, SharedOrientationController
 from hitl_study.control.sources import AsyncTargets
 from hitl_study.errors import UserInputError
+from hitl_study.policy.keys import ROBOT_PROMPT
 from hitl_study.registry import CONTROLLERS
 from hitl_study.sim.state import RobotState
 
@@ -89,6 +91,20 @@ def resolve_checkpoint(config: PolicySharedConfig, method: str, task: str) -> Pa
         f"run `hitl-study train-all --methods {method} --tasks {task}` to train it")
 
 
+def policy_camera(scene: Any, size: tuple[int, int] | None) -> Any:
+    """A camera with the scene camera's view at the policy's resolution (None: use the scene's own).
+
+    The checkpoint's ``camera_size`` is the resolution its demonstrations were recorded at, so the
+    policy sees in a session what it was trained on (docs/policy.md, "Observation pipeline").
+    """
+    from hitl_study.sim.camera import Camera
+
+    config = scene.camera.config
+    if size is None or (config.width, config.height) == tuple(size):
+        return None
+    return Camera(scene.world.client, dataclasses.replace(config, width=int(size[0]), height=int(size[1])))
+
+
 class PolicySource:
     """Orientation source backed by a :class:`~hitl_study.policy.modeling.DiffusionPolicy`.
 
@@ -105,11 +121,13 @@ class PolicySource:
         self.period = 1
         self.latency_s: float | None = None
         self.query_latencies_s: list[float] = []
+        self._camera = None
         self.reset()
 
     def bind(self, policy: Any, scene: Any, period: int) -> None:
         self.policy, self.scene, self.period = policy, scene, max(1, int(period))
         cfg = policy.config
+        self._camera = policy_camera(scene, cfg.camera_size)
         if self.method == "hitl_hgd":
             by_key = {prompt_key(p): p for p in scene.prompts()}
             wanted = (cfg.gripper_prompt, cfg.forearm_prompt, *cfg.task_objects)
@@ -129,10 +147,13 @@ class PolicySource:
     def capture(self, state: RobotState) -> dict:
         """Raw base-frame observation of the scene now (call in the thread that steps the sim)."""
         start = time.perf_counter()
-        cloud = self.scene.point_cloud(in_base=True)
+        cloud = self._camera.point_cloud(self._camera.render(), in_base=True) \
+            if self._camera is not None else self.scene.point_cloud(in_base=True)
         raw = {"t0": start, "ee_position": np.asarray(state.ee_position, dtype=float)}
         if self.method == "hitl_d":
             raw["cloud"] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
+            # the self-filter's mask: the simulator's ground truth stands in for the arm's model
+            raw["robot_mask"] = self.scene.prompt_mask(cloud, ROBOT_PROMPT)
             return raw
         masks = prompt_masks(self.scene, cloud, self._centroid_prompts)
         segment = np.zeros(len(cloud), dtype=bool)
@@ -148,12 +169,12 @@ class PolicySource:
 
         cfg = self.policy.config
         if self.method == "hitl_d":
-            obs = hitl_d_observation(cfg, raw["cloud"], raw["ee_position"], seed=cfg.seed)
+            obs = hitl_d_observation(cfg, raw["cloud"], raw["ee_position"], raw["robot_mask"])
         else:
             if not all(np.isfinite(c).all() for c in raw["centroids"].values()):
                 self.latency_s = time.perf_counter() - raw["t0"]
                 return self._target  # a prompt is hidden: keep the last target
-            obs = hitl_hgd_observation(cfg, raw["segmented"], raw["centroids"], seed=cfg.seed)
+            obs = hitl_hgd_observation(cfg, raw["segmented"], raw["centroids"])
         target = self.policy.predict(obs)
         self.latency_s = time.perf_counter() - raw["t0"]
         self.query_latencies_s.append(self.latency_s)
@@ -209,8 +230,10 @@ class PolicySharedController(SharedOrientationController):
         self.policy_source = PolicySource(self.method)
         super().__init__(config if config is not None else PolicySharedConfig(), source=self.policy_source)
 
-    def bind_scene(self, scene: Any) -> None:
+    def bind_scene(self, scene: Any, operator_phase: Any = None) -> None:
         """Load the checkpoint for ``scene``'s task and observe ``scene``'s camera.
+
+        ``operator_phase`` is not used: the policy sees only what the camera shows.
 
         Raises
         ------

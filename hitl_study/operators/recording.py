@@ -7,13 +7,20 @@ demonstrator seeds, or the same logged pad readings) rendering only at those tic
 must reproduce pass 1's end-effector positions exactly; otherwise recording fails loudly.
 
 The dataset is the zarr format of :mod:`hitl_study.policy.dataset` (docs/policy.md): camera-frame
-xyz+rgb padded with NaN rows to ``width * height`` points, per-point labels of the gripper,
-forearm marker and task objects, centroids per prompt (camera frame), end-effector pose, gripper
-opening and joint positions, with ``camera_to_base`` and the provenance.
+xyz+rgb of every point that is not the table, padded with NaN rows to the largest frame's count,
+per-point labels of the robot, gripper, forearm marker and task objects, centroids per prompt
+(camera frame), step times, end-effector pose, gripper opening and joint positions, with
+``camera_to_base`` and the provenance. The table's points (~85 % of a frame) are left out: both
+policies drop them anyway (HITL-D's crop starts above the table top, HITL-HGD keeps segments only),
+and at 320x240 they would make a frame 1.8 MB.
+
+Episodes differ by their layout seed and by the demonstrator's seed (its draw and its noise);
+``layout=`` keeps one layout (the study's is 0) and varies only the demonstrator.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -34,15 +41,20 @@ from hitl_study.devices.base import DeviceState, InputDevice
 from hitl_study.errors import UserInputError
 from hitl_study.operators.demonstrator import DEMONSTRATOR_CONTROLLER, record_episode
 from hitl_study.policy.dataset import DemonstrationEpisode, write_demonstrations
+from hitl_study.policy.keys import ROBOT_PROMPT
 from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
 from hitl_study.sim.scene import TaskScene
 
 SOURCES = ("simulated", "gamepad")
 DEFAULT_FRAMES = {"hitl_d": 256, "hitl_hgd": 1024}
-# 160x120 gives ~15.7k points of which all lie in HITL-D's crop box (>= 2048 needed) and renders
-# in ~26 ms; 320x240 would store 4x the rows for the same 2048 sampled points.
-RECORD_CAMERA = STUDY_CAMERA
+# The study camera's view at 320x240, the HITL-D policy's ``camera_size``: at 160x120 the
+# screwdriver shows 72 points and the cubes ~55 each, too few for 100 of 2048 sampled points
+# (docs/policy.md); 320x240 renders in about the same time here (29 vs 31 ms).
+RECORD_CAMERA = dataclasses.replace(STUDY_CAMERA, width=320, height=240)
 ATTEMPTS_PER_EPISODE = 10
+TABLE_PROMPT = "table"
+# the robot first: its gripper and forearm-marker rows are then relabelled with their own prompts
+LABEL_PROMPTS_BEFORE = (ROBOT_PROMPT,)
 
 
 @dataclass
@@ -88,16 +100,17 @@ def choose_frames(ticks: int, frames: int) -> np.ndarray:
 
 
 class _Capture:
-    """``on_step`` callback of pass 2: renders and stores the chosen ticks."""
+    """``on_step`` callback of pass 2: renders and stores the chosen ticks (the table's rows left out)."""
 
     def __init__(self, scene: TaskScene, ticks: np.ndarray) -> None:
         self.scene = scene
         self.chosen = set(int(t) for t in ticks)
         self.prompts = policy_prompts(scene)
-        self.n_rows = scene.camera.config.width * scene.camera.config.height
+        self.label_prompts = [*LABEL_PROMPTS_BEFORE, *self.prompts]
         self.tick = 0
         self.positions: list[np.ndarray] = []
-        self.rows: dict[str, list] = {k: [] for k in ("cloud", "labels", "pos", "quat", "grip", "joints")}
+        self.rows: dict[str, list] = {k: [] for k in ("cloud", "labels", "time", "pos", "quat", "grip",
+                                                       "joints")}
         self.centroids: dict[str, list] = {prompt_key(p): [] for p in self.prompts}
         self.on_frame: Callable[[], None] | None = None
 
@@ -109,18 +122,18 @@ class _Capture:
 
     def _store(self, step) -> None:  # noqa: ANN001 - a DemoStep
         cloud = self.scene.point_cloud(in_base=False)
-        masks = prompt_masks(self.scene, cloud, self.prompts)
-        padded = np.full((self.n_rows, 6), np.nan, dtype=np.float32)
-        padded[:len(cloud)] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
-        labels = np.zeros(self.n_rows, dtype=np.int16)
-        for label, prompt in enumerate(self.prompts, start=1):
-            labels[:len(cloud)][masks[prompt]] = label
-        for key, centroid in centroids_from_masks(cloud, masks).items():
+        masks = prompt_masks(self.scene, cloud, self.label_prompts)
+        for key, centroid in centroids_from_masks(cloud, {p: masks[p] for p in self.prompts}).items():
             self.centroids[key].append(centroid)
+        labels = np.zeros(len(cloud), dtype=np.int16)
+        for label, prompt in enumerate(self.label_prompts, start=1):
+            labels[masks[prompt]] = label
+        keep = ~self.scene.prompt_mask(cloud, TABLE_PROMPT)
         state = self.scene.robot_state()
         r = self.rows
-        r["cloud"].append(padded)
-        r["labels"].append(labels)
+        r["cloud"].append(np.concatenate([cloud.xyz, cloud.rgb], axis=1)[keep].astype(np.float32))
+        r["labels"].append(labels[keep])
+        r["time"].append(step.t_s)
         r["pos"].append(step.ee_position)
         r["quat"].append(step.ee_quaternion)
         r["grip"].append(step.gripper_opening)
@@ -128,15 +141,24 @@ class _Capture:
         if self.on_frame is not None:
             self.on_frame()
 
-    def episode(self) -> DemonstrationEpisode:
+    @property
+    def max_rows(self) -> int:
+        return max((len(c) for c in self.rows["cloud"]), default=0)
+
+    def episode(self, n_rows: int) -> DemonstrationEpisode:
+        """The stored frames, each padded with NaN rows (label 0) to ``n_rows``."""
         r = self.rows
+        cloud = np.full((len(r["cloud"]), n_rows, 6), np.nan, dtype=np.float32)
+        labels = np.zeros((len(r["cloud"]), n_rows), dtype=np.int16)
+        for i, (c, lab) in enumerate(zip(r["cloud"], r["labels"])):
+            cloud[i, :len(c)], labels[i, :len(c)] = c, lab
         return DemonstrationEpisode(
-            point_cloud=np.stack(r["cloud"]), ee_position=np.asarray(r["pos"], dtype=np.float32),
+            point_cloud=cloud, ee_position=np.asarray(r["pos"], dtype=np.float32),
             ee_quaternion=np.asarray(r["quat"], dtype=np.float32),
             gripper=np.asarray(r["grip"], dtype=np.float32),
             joint_positions=np.asarray(r["joints"], dtype=np.float32),
             centroids={k: np.asarray(v, dtype=np.float32) for k, v in self.centroids.items()},
-            point_labels=np.stack(r["labels"]))
+            point_labels=labels, time_s=np.asarray(r["time"], dtype=np.float32))
 
 
 def check_replay(first: np.ndarray, replay: np.ndarray, seed: int) -> None:
@@ -225,25 +247,25 @@ def open_gamepad(mapping: str = "xbox360") -> InputDevice:
 
 
 # ----------------------------------------------------------------------------- both sources
-def _simulated_pass2(scene: TaskScene, seed: int, first, frames: int, timeout_s: float,
-                     progress: Progress, job) -> tuple[DemonstrationEpisode, RecordedEpisode]:
+def _simulated_pass2(scene: TaskScene, seed: int, demonstrator_seed: int, first, frames: int,
+                     timeout_s: float, progress: Progress, job) -> tuple[_Capture, RecordedEpisode]:
     """Replay a pass-1 episode rendering only its chosen frames; check it is the same episode."""
     ticks = choose_frames(len(first.steps), frames)
     capture = _Capture(scene, ticks)
     progress.update(job, total=len(ticks), completed=0, description=f"seed {seed}: frames")
     capture.on_frame = lambda: progress.advance(job)
-    replay = record_episode(scene, seed, seed, timeout_s, on_step=capture)
+    replay = record_episode(scene, seed, demonstrator_seed, timeout_s, on_step=capture)
     check_replay(np.asarray([s.ee_position for s in first.steps], dtype=float),
                  np.asarray(capture.positions), seed)
     if replay.success != first.success:
         raise RuntimeError(f"replay of seed {seed} ended differently from pass 1")
-    return capture.episode(), RecordedEpisode(seed, seed, len(first.steps), ticks.tolist(), first.time_s,
-                                              first.success)
+    return capture, RecordedEpisode(seed, demonstrator_seed, len(first.steps), ticks.tolist(), first.time_s,
+                                    first.success)
 
 
 def _gamepad_episode(scene: TaskScene, seed: int, frames: int, timeout_s: float, progress: Progress,
                      job, device: InputDevice, realtime: bool
-                     ) -> tuple[DemonstrationEpisode | None, RecordedEpisode | None, str]:
+                     ) -> tuple[_Capture | None, RecordedEpisode | None, str]:
     progress.update(job, description=f"seed {seed}: your turn (full 6-DoF)")
     readings, success, positions = drive_with_device(scene, seed, device, timeout_s, realtime)
     if not success:
@@ -256,7 +278,7 @@ def _gamepad_episode(scene: TaskScene, seed: int, frames: int, timeout_s: float,
     check_replay(np.asarray(positions), np.asarray(capture.positions), seed)
     if not replay_success:
         raise RuntimeError(f"replay of seed {seed} did not succeed although pass 1 did")
-    return capture.episode(), RecordedEpisode(seed, None, len(readings), ticks.tolist(),
+    return capture, RecordedEpisode(seed, None, len(readings), ticks.tolist(),
                                               len(readings) / scene.world.control_hz), ""
 
 
@@ -265,7 +287,7 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
                           max_attempts: int | None = None, timeout_s: float = 120.0,
                           camera: CameraConfig = RECORD_CAMERA, device: InputDevice | None = None,
                           realtime: bool = True, keep_failed: bool = False, overwrite: bool = False,
-                          show_progress: bool = True) -> RecordingResult:
+                          layouts: list[int] | None = None, show_progress: bool = True) -> RecordingResult:
     """Record ``episodes`` successful demonstrations of ``task`` into a zarr dataset.
 
     Parameters
@@ -277,8 +299,9 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
     episodes : int
         Successful episodes wanted.
     seed : int
-        First layout seed; seeds ``seed, seed + 1, ...`` are tried (the scripted demonstrator's
-        draw uses the same seed) until ``episodes`` succeed or ``max_attempts`` seeds were tried.
+        First seed; seeds ``seed, seed + 1, ...`` are tried until ``episodes`` succeed or
+        ``max_attempts`` seeds were tried. Each is the layout seed and the scripted demonstrator's
+        seed, unless ``layout`` is given.
     frames : int
         Stored steps per episode, evenly spaced (256 HITL-D, 1024 HGD as the thesis).
     source : {"simulated", "gamepad"}
@@ -288,7 +311,8 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
     timeout_s : float
         Per episode.
     camera : CameraConfig
-        Recording camera (default 160x120, ~15.7k points).
+        Recording camera (default the study view at 320x240, ~63k points of which ~10k are not
+        the table). A policy's ``camera_size`` must match it (checked when training).
     device : InputDevice, optional
         The pad for ``source="gamepad"`` (default: the connected Xbox 360 pad).
     realtime : bool
@@ -297,6 +321,9 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         Simulated: when fewer than ``episodes`` succeed within ``max_attempts``, fill up with the
         longest failed attempts (up to their first required reset); provenance lists them.
     overwrite : bool
+    layouts : list of int, optional
+        The layout of each episode (``episodes`` entries; the study's layout is 0); the seeds then
+        vary only the scripted demonstrator (its draw and its noise): different expert draws.
     show_progress : bool
 
     Returns
@@ -315,6 +342,8 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         raise UserInputError(f"--input {source!r}: expected one of {', '.join(SOURCES)}")
     if episodes < 1 or frames < 2:
         raise UserInputError(f"--episodes {episodes} / --frames {frames}: expected >= 1 and >= 2")
+    if layouts is not None and len(layouts) != episodes:
+        raise UserInputError(f"layouts {list(layouts)}: expected one layout per episode ({episodes})")
     out = Path(out)
     if out.exists() and not overwrite:
         raise UserInputError(f"{out} exists; pass --overwrite to replace it")
@@ -323,8 +352,8 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         device = open_gamepad()
     start = time.perf_counter()
     result = RecordingResult(out)
-    kept: list[DemonstrationEpisode] = []
-    failed: list[tuple] = []  # (ticks, seed, pass-1 episode) of the simulated failures
+    kept: list[_Capture] = []
+    failed: list[tuple] = []  # (ticks, seed, pass-1 episode, layout) of the simulated failures
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     scene = TaskScene(task, seed=seed, camera=camera)
     try:
@@ -335,14 +364,15 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
                 if len(kept) == episodes:
                     break
                 s = seed + attempt
+                lay = s if layouts is None else int(layouts[len(kept)])
                 progress.update(job, total=None, completed=0, description=f"seed {s}: pass 1")
                 if source == "simulated":
-                    first = record_episode(scene, s, s, timeout_s)
+                    first = record_episode(scene, lay, s, timeout_s)
                     if first.success:
-                        data, info = _simulated_pass2(scene, s, first, frames, timeout_s, progress, job)
+                        data, info = _simulated_pass2(scene, lay, s, first, frames, timeout_s, progress, job)
                     else:
                         data, info, reason = None, None, first.required_reset or "timeout"
-                        failed.append((len(first.steps), s, first))
+                        failed.append((len(first.steps), s, first, lay))
                 else:
                     data, info, reason = _gamepad_episode(scene, s, frames, timeout_s, progress, job,
                                                           device, realtime)
@@ -355,13 +385,15 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
             if len(kept) < episodes and keep_failed:
                 # the longest clean prefixes of failed attempts: their orientations are still the
                 # demonstrator's up to where it got stuck
-                for _, s, first in sorted(failed, key=lambda f: -f[0])[:episodes - len(kept)]:
-                    data, info = _simulated_pass2(scene, s, first, frames, timeout_s, progress, job)
+                if layouts is not None:  # the episodes still missing are on the layout being tried
+                    failed = [f for f in failed if f[3] == int(layouts[len(kept)])]
+                for _, s, first, lay in sorted(failed, key=lambda f: -f[0])[:episodes - len(kept)]:
+                    data, info = _simulated_pass2(scene, lay, s, first, frames, timeout_s, progress, job)
                     kept.append(data)
                     result.episodes.append(info)
                     progress.advance(overall)
         camera_pose = camera_to_base(scene)
-        prompts = policy_prompts(scene)
+        label_prompts = [*LABEL_PROMPTS_BEFORE, *policy_prompts(scene)]
         objects = tuple(prompt_key(p) for p in scene.task.object_names())
         control_hz = float(scene.world.control_hz)
     finally:
@@ -374,15 +406,16 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
             f"({seed}..{seed + max_attempts - 1}); raise --episodes' cap or try another --seed")
     provenance = {
         "task": task, "seed": seed, "source": source, "frames": frames,
-        "seeds": [e.seed for e in result.episodes],
+        "seeds": [e.seed for e in result.episodes],  # layout seeds
         "failed_kept": [e.seed for e in result.episodes if not e.success],
         "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
         "ticks": [e.ticks for e in result.episodes], "rejected": result.rejected,
         "camera": {"width": camera.width, "height": camera.height},
-        "control_hz": control_hz,
+        "control_hz": control_hz, "layouts": None if layouts is None else [int(v) for v in layouts], "table_rows": "left out",
     }
-    write_demonstrations(out, kept, provenance, task_objects=objects,
-                         point_label_prompts={i: prompt_key(p) for i, p in enumerate(prompts, start=1)},
+    n_rows = max(1, max(c.max_rows for c in kept))
+    write_demonstrations(out, (c.episode(n_rows) for c in kept), provenance, task_objects=objects,
+                         point_label_prompts={i: prompt_key(p) for i, p in enumerate(label_prompts, start=1)},
                          camera_to_base=camera_pose, overwrite=overwrite)
     result.wall_s = time.perf_counter() - start
     return result

@@ -79,7 +79,7 @@ def _errors(checkpoint: Path, demos, episodes: list[int]) -> dict:
         chunk = slice(start, start + 64)
         preds.append(policy.predict_batch({K.OBS_POINT_CLOUD: data[K.OBS_POINT_CLOUD][chunk],
                                            K.OBS_STATE: data[K.OBS_STATE][chunk]}))
-    err = geodesic_angle_deg(np.concatenate(preds), action_to_matrix(policy.config.method, data[K.ACTION]))
+    err = geodesic_angle_deg(np.concatenate(preds), action_to_matrix(policy.config, data[K.ACTION]))
     return {"median_deg": round(float(np.median(err)), 2), "mean_deg": round(float(np.mean(err)), 2),
             "p90_deg": round(float(np.percentile(err, 90)), 2), "frames": int(len(err))}
 

@@ -202,12 +202,23 @@ class PolicyConfig:
     fps_input_max : int or None
         Before down-sampling, keep a seeded uniform random subset of at most this many points
         (None: all points, as the thesis). Farthest point sampling costs ~25 ms for 50k -> 2048
-        points here but ~4 ms from 8192; the fast presets use it to fit a 30 Hz loop.
+        points here but ~4 ms from 8192; the fast presets use it to fit a 30 Hz loop. The subset
+        and the FPS start point are drawn with ``seed`` on every frame, in training and at run
+        time alike, after the crop (docs/policy.md, "Observation pipeline").
+    label_lead_s : float
+        The training label is the end-effector orientation this many seconds after the
+        observation (slerp between stored frames, held at the episode's last frame). With 0 the
+        label is the orientation the arm already shows, and a policy can learn to copy it, which
+        leaves the shared control law nothing to do (docs/policy.md, "Label lead").
+    camera_size : (int, int) or None
+        Width and height of the camera the policy observes (the study camera's view, this
+        resolution); None: the scene's own camera. Recording uses the same size.
     """
 
     method: ClassVar[str] = ""
     point_channels: ClassVar[int] = 3
     action_dim: ClassVar[int] = 0
+    euler_action: ClassVar[bool] = False  # the action is Euler angles (with a reference rotation)
 
     preset: str = DEFAULT_PRESET
     n_points: int = 1024
@@ -218,9 +229,19 @@ class PolicyConfig:
     training: TrainingConfig = field(default_factory=TrainingConfig)
     seed: int = 0
     fps_input_max: int | None = None
+    label_lead_s: float = 0.75
+    camera_size: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         _dims((self.n_points,), "n_points")
+        if isinstance(self.label_lead_s, bool) or not isinstance(self.label_lead_s, (int, float)) \
+                or not 0 <= self.label_lead_s <= 10:
+            raise UserInputError(f"must be a number of seconds in [0, 10] (got {self.label_lead_s!r})",
+                                 key="label_lead_s")
+        if self.camera_size is not None:
+            if not isinstance(self.camera_size, tuple) or len(self.camera_size) != 2:
+                raise UserInputError(f"must be [width, height] (got {self.camera_size!r})", key="camera_size")
+            _dims(self.camera_size, "camera_size")
         if self.fps_input_max is not None:
             _dims((self.fps_input_max,), "fps_input_max")
             if self.fps_input_max < self.n_points:
@@ -247,7 +268,20 @@ class HitlDConfig(PolicyConfig):
     ----------
     crop_min, crop_max : tuple of 3 floats
         Crop box in the robot base frame, metres (our reading: the thesis cropped a box around the
-        workspace; the frame is ours).
+        workspace; the frame is ours). The default box starts 5 mm above the table top (z = 0), so
+        the table plane, ~85 % of the camera's points, is cut away and FPS spends its points on
+        the workspace.
+    self_filter : bool
+        Drop the robot's own points (every link, gripper included) before cropping, as a robot
+        self-filter does from the arm's model and joint states; here the simulator's ground-truth
+        robot mask (run time) or the stored ``robot`` / ``gripper`` / ``forearm_marker`` labels
+        (training). The arm's points show the current orientation, which the policy would
+        otherwise learn to copy (docs/policy.md, "Observation pipeline").
+    euler_reference : tuple of 4 floats or None
+        Quaternion (x, y, z, w) of the reference rotation ``R_ref``: the action is the extrinsic xyz
+        Euler angles of ``R_ref^T R``. None: :func:`hitl_study.policy.training.train` fits it (the
+        chordal mean of the training labels) and the checkpoint stores the fitted value, so the
+        targets sit far from the pitch = +-90 deg gimbal lock (docs/policy.md, "Euler seam").
 
     Notes
     -----
@@ -260,13 +294,22 @@ class HitlDConfig(PolicyConfig):
     method: ClassVar[str] = HITL_D
     point_channels: ClassVar[int] = 6
     action_dim: ClassVar[int] = 3
+    euler_action: ClassVar[bool] = True
 
     n_points: int = 2048
-    crop_min: tuple[float, float, float] = (-0.2, -0.8, -0.05)
-    crop_max: tuple[float, float, float] = (1.2, 0.8, 1.0)
+    crop_min: tuple[float, float, float] = (0.1, -0.7, 0.005)
+    crop_max: tuple[float, float, float] = (1.1, 0.7, 0.8)
+    self_filter: bool = True
+    euler_reference: tuple[float, float, float, float] | None = None
+    camera_size: tuple[int, int] | None = (320, 240)
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.euler_reference is not None:
+            q = self.euler_reference
+            if not isinstance(q, tuple) or len(q) != 4 or not 0.99 < sum(v * v for v in q) < 1.01:
+                raise UserInputError(f"must be a unit quaternion [x, y, z, w] (got {q!r})",
+                                     key="euler_reference")
         _box(self.crop_min, "crop_min")
         _box(self.crop_max, "crop_max")
         if any(lo >= hi for lo, hi in zip(self.crop_min, self.crop_max)):

@@ -12,6 +12,7 @@ Layout (documented for recorders in ``docs/policy.md``)::
       data/gripper              (T,)      float32  opening, 0 closed .. 1 open
       data/joint_positions      (T, 7)    float32  rad
       data/centroids/<prompt>   (T, 3)    float32  segmented centroid per prompt, camera frame; NaN = unseen
+      data/time_s               (T,)      float32  optional: time of the step in its episode, s
       meta/episode_ends         (E,)      int64    cumulative: episode e is steps [ends[e-1], ends[e])
 
 The layout follows Diffusion Policy's ``ReplayBuffer`` (``data/`` + ``meta/episode_ends``).
@@ -64,6 +65,8 @@ class DemonstrationEpisode:
         Segmented centroid per prompt, camera frame (NaN when the prompt was not seen).
     point_labels : ndarray, (T, N) int, optional
         Segmentation label of each point row (see the ``point_label_prompts`` attribute).
+    time_s : ndarray, (T,), optional
+        Time of each step since the episode began, s (needed for a label lead).
     """
 
     point_cloud: np.ndarray
@@ -73,6 +76,7 @@ class DemonstrationEpisode:
     joint_positions: np.ndarray
     centroids: dict[str, np.ndarray] = field(default_factory=dict)
     point_labels: np.ndarray | None = None
+    time_s: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(np.shape(self.ee_position)[0])
@@ -92,6 +96,8 @@ class DemonstrationEpisode:
                 raise UserInputError(f"episode {index}: centroids[{prompt!r}] must be ({t}, 3)")
         if self.point_labels is not None and np.shape(self.point_labels) != cloud[:2]:
             raise UserInputError(f"episode {index}: point_labels must be {cloud[:2]}")
+        if self.time_s is not None and np.shape(self.time_s) != (t,):
+            raise UserInputError(f"episode {index}: time_s must be ({t},)")
 
 
 def _check_prompt(prompt: str) -> str:
@@ -157,6 +163,8 @@ def write_demonstrations(
             raise UserInputError(f"episode {index}: centroid prompts {sorted(names)} differ from {sorted(prompts)}")
         elif (episode.point_labels is None) != (K.POINT_LABELS not in arrays):
             raise UserInputError(f"episode {index}: point_labels given for some episodes only")
+        elif (episode.time_s is None) != (K.TIME_S not in arrays):
+            raise UserInputError(f"episode {index}: time_s given for some episodes only")
         n = arrays[K.POINT_CLOUD].shape[1]
         if episode.point_cloud.shape[1] != n:
             raise UserInputError(f"episode {index}: {episode.point_cloud.shape[1]} points per step, expected {n}")
@@ -194,6 +202,8 @@ def _create_arrays(root: zarr.Group, episode: DemonstrationEpisode, prompts) -> 
     if episode.point_labels is not None:
         arrays[K.POINT_LABELS] = root.create_array(data + K.POINT_LABELS, shape=(0, n), chunks=(1, n),
                                                    dtype="int16")
+    if episode.time_s is not None:
+        arrays[K.TIME_S] = root.create_array(data + K.TIME_S, shape=(0,), chunks=(1024,), dtype="float32")
     for name, (shape, dtype) in _STEP_ARRAYS.items():
         arrays[name] = root.create_array(data + name, shape=(0, *shape), chunks=(1024, *shape), dtype=dtype)
     for prompt in prompts:

@@ -17,6 +17,7 @@ EE_QUATERNION = "ee_quaternion"
 GRIPPER = "gripper"
 JOINT_POSITIONS = "joint_positions"
 CENTROIDS = "centroids"
+TIME_S = "time_s"
 EPISODE_ENDS = "episode_ends"
 
 # dataset attributes
@@ -27,3 +28,7 @@ ATTR_PROMPTS = "prompts"
 ATTR_TASK_OBJECTS = "task_objects"
 ATTR_POINT_LABEL_PROMPTS = "point_label_prompts"
 ATTR_CAMERA_TO_BASE = "camera_to_base"
+
+# prompts (dataset keys) whose points are the robot itself: HITL-D's self-filter drops them
+ROBOT_PROMPT = "robot"
+ROBOT_PROMPT_KEYS = (ROBOT_PROMPT, "gripper", "forearm_marker")

@@ -76,14 +76,28 @@ def make_scheduler(config: PolicyConfig) -> DDIMScheduler:
     return scheduler
 
 
-def action_to_matrix(method: str, action: np.ndarray) -> np.ndarray:
-    """Action vectors of ``method`` (Euler or 6-D) to rotation matrices ``(..., 3, 3)``."""
-    return _ACTION_TO_MATRIX[method](np.asarray(action, dtype=np.float64))
+def reference_matrix(config: PolicyConfig) -> np.ndarray | None:
+    """``R_ref`` (3, 3) of a config with an ``euler_reference`` quaternion, else None."""
+    quaternion = config.euler_reference if config.euler_action else None
+    return None if quaternion is None else rotations.quaternion_to_matrix(np.asarray(quaternion, float))
 
 
-def matrix_to_action(method: str, matrix: np.ndarray) -> np.ndarray:
-    """Rotation matrices to ``method``'s action vectors (extrinsic xyz Euler or 6-D columns)."""
-    return _MATRIX_TO_ACTION[method](np.asarray(matrix, dtype=np.float64))
+def action_to_matrix(config: PolicyConfig, action: np.ndarray) -> np.ndarray:
+    """Action vectors of ``config``'s method (Euler or 6-D) to base-frame rotation matrices ``(..., 3, 3)``.
+
+    With an ``euler_reference`` the Euler angles are those of ``R_ref^T R``, so ``R = R_ref E(a)``.
+    """
+    matrix = _ACTION_TO_MATRIX[config.method](np.asarray(action, dtype=np.float64))
+    ref = reference_matrix(config)
+    return matrix if ref is None else ref @ matrix
+
+
+def matrix_to_action(config: PolicyConfig, matrix: np.ndarray) -> np.ndarray:
+    """Base-frame rotation matrices to ``config``'s action vectors (extrinsic xyz Euler of
+    ``R_ref^T R``, or 6-D columns)."""
+    matrix = np.asarray(matrix, dtype=np.float64)
+    ref = reference_matrix(config)
+    return _MATRIX_TO_ACTION[config.method](matrix if ref is None else ref.T @ matrix)
 
 
 _ACTION_TO_MATRIX = {HITL_D: rotations.euler_to_matrix, HITL_HGD: rotations.rotation_6d_to_matrix}
@@ -188,7 +202,7 @@ class DiffusionPolicy(nn.Module):
         if state.dim() != 2 or state.shape[1] != c.state_dim:
             raise UserInputError(f"state must be (batch, {c.state_dim}), got {tuple(state.shape)}")
         action = self.sample(points, state, generator).numpy()
-        return action_to_matrix(c.method, action)
+        return action_to_matrix(c, action)
 
     def predict(self, observation: dict, generator: torch.Generator | None = None) -> np.ndarray:
         """Rotation matrix (3, 3) for one observation (``point_cloud`` (N, C), ``state`` (S,))."""

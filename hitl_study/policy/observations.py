@@ -1,16 +1,21 @@
-"""From a recorded (or live) step to each policy's observation, and from a pose to its action.
+"""From a recorded (or live) step to each policy's observation, and from a pose to its label.
 
-(``fps_input_max``, fast presets only: first a seeded random subset of at most that many points;
-from a stored step it is drawn from the raw rows, before the crop.)
+One function per method builds the observation from base-frame data, and both the training set
+(:func:`step_observation` on stored frames) and the controllers (run time) call it, so a frame
+gives the same observation in training and in a session (tested on stored frames).
 
 HITL-D
-    crop box (base frame) -> farthest point sampling to ``n_points`` of xyz+rgb -> xyz centred;
-    state = end-effector xyz; action = extrinsic xyz Euler angles of the end-effector orientation.
+    drop non-finite rows -> drop the robot's own points (``self_filter``) -> crop box (base frame,
+    from 5 mm above the table top) -> seeded random subset of at most ``fps_input_max`` points ->
+    farthest point sampling to ``n_points`` of xyz+rgb (fewer points are tiled) -> xyz centred;
+    state = end-effector xyz; label = extrinsic xyz Euler angles of ``R_ref^T R``.
 HITL-HGD
-    the points labelled with a task-object or gripper prompt -> voxel grid + FPS to ``n_points`` ->
-    xyz centred; state = constraint vector (centroid differences gripper -> each task object, then
-    the alignment error per object); action = 6-D rotation (first two columns).
+    the points labelled with a task-object or gripper prompt -> seeded subset -> voxel grid + FPS
+    to ``n_points`` -> xyz centred; state = constraint vector (centroid differences gripper ->
+    each task object, then the alignment error per object); label = 6-D rotation (two columns).
 
+The subset and the FPS start point use ``config.seed`` on every frame. The label is the
+orientation ``config.label_lead_s`` seconds after the observation (docs/policy.md, "Label lead").
 Down-sampling, centroids and the constraint vector are :mod:`hitl_study.perception`'s functions.
 """
 
@@ -27,7 +32,9 @@ from hitl_study.policy import keys as K
 from hitl_study.policy.configuration import HITL_D, HITL_HGD, HitlDConfig, HitlHgdConfig, PolicyConfig
 from hitl_study.policy.dataset import Demonstrations, subsample_indices
 from hitl_study.policy.modeling import matrix_to_action
-from hitl_study.policy.rotations import quaternion_to_matrix
+from scipy.spatial.transform import Rotation, Slerp
+
+from hitl_study.policy.rotations import matrix_to_quaternion, quaternion_to_matrix, seam_free_reference
 
 
 def _to_count(points: np.ndarray, n: int, seed: int) -> np.ndarray:
@@ -36,8 +43,8 @@ def _to_count(points: np.ndarray, n: int, seed: int) -> np.ndarray:
         raise UserInputError("no points left to sample (empty crop box or segmentation)")
     if len(points) > n:
         return farthest_point_sample(points, n, seed=seed)
-    extra = np.random.default_rng(seed).integers(len(points), size=n - len(points))
-    return np.concatenate([points, points[extra]], axis=0)
+    # tiled, not drawn: every point appears equally often (a max-pool encoder sees each once anyway)
+    return points[np.arange(n) % len(points)]
 
 
 def _pre_sample(points: np.ndarray, limit: int | None, seed: int) -> np.ndarray:
@@ -55,8 +62,8 @@ def _centred(points: np.ndarray) -> np.ndarray:
 
 
 def hitl_d_observation(config: HitlDConfig, cloud_xyzrgb: np.ndarray, ee_position: np.ndarray,
-                       seed: int = 0) -> dict:
-    """HITL-D observation from a base-frame colour cloud.
+                       robot_mask: np.ndarray | None = None, seed: int | None = None) -> dict:
+    """HITL-D observation from a base-frame colour cloud (training and run time alike).
 
     Parameters
     ----------
@@ -65,23 +72,30 @@ def hitl_d_observation(config: HitlDConfig, cloud_xyzrgb: np.ndarray, ee_positio
         Base frame, m; rgb in 0..1. Rows with non-finite xyz are dropped.
     ee_position : ndarray (3,)
         Base frame, m.
-    seed : int
-        FPS start point.
+    robot_mask : ndarray (M,) bool, optional
+        The rows that are the robot's own points; required when ``config.self_filter``.
+    seed : int, optional
+        Random subset and FPS start point (default ``config.seed``, what the controllers use).
 
     Returns
     -------
     dict
         ``point_cloud`` (n_points, 6) float32 (xyz centred), ``state`` (3,) float32.
     """
+    seed = config.seed if seed is None else int(seed)
     cloud = np.asarray(cloud_xyzrgb, dtype=np.float64)
-    cloud = cloud[np.isfinite(cloud[:, :3]).all(axis=1)]
-    cropped = _pre_sample(crop_box(cloud, config.crop_min, config.crop_max), config.fps_input_max, seed)
+    keep = np.isfinite(cloud[:, :3]).all(axis=1)
+    if config.self_filter:
+        if robot_mask is None or np.shape(robot_mask) != (len(cloud),):
+            raise UserInputError("self_filter needs the robot's point mask (one flag per cloud row)")
+        keep &= ~np.asarray(robot_mask, dtype=bool)
+    cropped = _pre_sample(crop_box(cloud[keep], config.crop_min, config.crop_max), config.fps_input_max, seed)
     points = _to_count(cropped, config.n_points, seed)
     return {K.OBS_POINT_CLOUD: _centred(points), K.OBS_STATE: np.asarray(ee_position, dtype=np.float32)}
 
 
 def hitl_hgd_observation(config: HitlHgdConfig, segmented_xyz: np.ndarray, centroids: dict,
-                         seed: int = 0) -> dict:
+                         seed: int | None = None) -> dict:
     """HITL-HGD observation from base-frame segmented points and centroids.
 
     Parameters
@@ -91,14 +105,15 @@ def hitl_hgd_observation(config: HitlHgdConfig, segmented_xyz: np.ndarray, centr
         Base frame, the points of the task objects and the gripper only.
     centroids : dict str -> ndarray (3,)
         Base frame; needs the gripper, forearm-marker and every task-object prompt.
-    seed : int
-        FPS start point.
+    seed : int, optional
+        Random subset and FPS start point (default ``config.seed``).
 
     Returns
     -------
     dict
         ``point_cloud`` (n_points, 3) float32 (centred), ``state`` (4 K,) float32.
     """
+    seed = config.seed if seed is None else int(seed)
     pts = np.asarray(segmented_xyz, dtype=np.float64)[:, :3]
     pts = _pre_sample(pts[np.isfinite(pts).all(axis=1)], config.fps_input_max, seed)
     if len(pts) > config.n_points:
@@ -118,18 +133,28 @@ def _to_base(xyz: np.ndarray, camera_to_base: np.ndarray) -> np.ndarray:
     return xyz @ camera_to_base[:3, :3].T + camera_to_base[:3, 3]
 
 
-def step_observation(config: PolicyConfig, step: dict, demos: Demonstrations, seed: int = 0) -> dict:
+def _label_rows(step: dict, demos: Demonstrations, prompts) -> np.ndarray:
+    """Rows of a stored step whose segmentation label is one of ``prompts`` (dataset keys)."""
+    wanted = [lab for lab, prompt in demos.point_label_prompts.items() if prompt in prompts]
+    if K.POINT_LABELS not in step or not wanted:
+        raise UserInputError(f"needs point_labels of {sorted(prompts)} in the demonstrations "
+                             "(re-record them, or turn the option that needs them off)", path=demos.path)
+    return np.isin(step[K.POINT_LABELS], wanted)
+
+
+def step_observation(config: PolicyConfig, step: dict, demos: Demonstrations, seed: int | None = None) -> dict:
     """The observation of one stored step (``demos.steps(...)`` arrays at one index).
 
     Parameters
     ----------
     config : HitlDConfig or HitlHgdConfig
     step : dict
-        One step: ``point_cloud`` (N, 6), ``ee_position`` (3,), ``centroids`` (prompt -> (3,)) and,
-        for HITL-HGD, ``point_labels`` (N,).
+        One step: ``point_cloud`` (N, 6), ``ee_position`` (3,), ``centroids`` (prompt -> (3,)) and
+        ``point_labels`` (N,) (HITL-HGD; HITL-D with ``self_filter``).
     demos : Demonstrations
         For the camera pose and the label -> prompt map.
-    seed : int
+    seed : int, optional
+        Default ``config.seed``.
 
     Returns
     -------
@@ -139,22 +164,75 @@ def step_observation(config: PolicyConfig, step: dict, demos: Demonstrations, se
     pose = demos.camera_to_base
     cloud = np.asarray(step[K.POINT_CLOUD])
     if config.method == HITL_D:
-        # the random subset (fast presets) is taken from the raw rows, before the transform
-        cloud = _pre_sample(cloud, config.fps_input_max, seed).astype(np.float64)
+        cloud = cloud.astype(np.float64)
         cloud = np.concatenate([_to_base(cloud[:, :3], pose), cloud[:, 3:]], axis=1)
-        return hitl_d_observation(config, cloud, step[K.EE_POSITION], seed)
+        mask = _label_rows(step, demos, K.ROBOT_PROMPT_KEYS) if config.self_filter else None
+        return hitl_d_observation(config, cloud, step[K.EE_POSITION], mask, seed)
     if K.POINT_LABELS not in step:
         raise UserInputError("HITL-HGD needs point_labels in the demonstrations", path=demos.path)
-    wanted = {config.gripper_prompt, *config.task_objects}
-    labels = [lab for lab, prompt in demos.point_label_prompts.items() if prompt in wanted]
-    segmented = _pre_sample(cloud[np.isin(step[K.POINT_LABELS], labels), :3], config.fps_input_max, seed)
+    seed = config.seed if seed is None else int(seed)
+    segmented = _pre_sample(cloud[_label_rows(step, demos, {config.gripper_prompt, *config.task_objects}), :3],
+                            config.fps_input_max, seed)
     centroids = {p: _to_base(np.asarray(c, dtype=np.float64), pose) for p, c in step[K.CENTROIDS].items()}
     return hitl_hgd_observation(config, _to_base(segmented.astype(np.float64), pose), centroids, seed)
 
 
+def label_quaternions(config: PolicyConfig, demos: Demonstrations, indices: np.ndarray) -> np.ndarray:
+    """End-effector orientation ``config.label_lead_s`` after each given step (the training label).
+
+    Parameters
+    ----------
+    config : PolicyConfig
+    demos : Demonstrations
+        Needs ``time_s`` when the lead is not zero.
+    indices : ndarray (K,) int
+        Global step numbers.
+
+    Returns
+    -------
+    ndarray (K, 4)
+        Quaternions (x, y, z, w): slerp between the episode's stored steps at ``t + lead``, held at
+        the episode's last step.
+    """
+    indices = np.asarray(indices, dtype=np.int64)
+    quats = np.asarray(demos.array(K.EE_QUATERNION)[:], dtype=np.float64)
+    if config.label_lead_s == 0 or len(indices) == 0:
+        return quats[indices]
+    if not demos.has(K.TIME_S):
+        raise UserInputError(f"label_lead_s = {config.label_lead_s} needs data/time_s in the demonstrations "
+                             "(re-record them, or set label_lead_s: 0)", path=demos.path)
+    times = np.asarray(demos.array(K.TIME_S)[:], dtype=np.float64)
+    out = np.empty((len(indices), 4))
+    episode_of = np.searchsorted(demos.episode_ends, indices, side="right")
+    for e in np.unique(episode_of):
+        span = demos.episode_slice(int(e))
+        rows = episode_of == e
+        t_ep = times[span]
+        if len(t_ep) == 1:
+            out[rows] = quats[span][0]
+            continue
+        lead_t = np.clip(times[indices[rows]] + config.label_lead_s, t_ep[0], t_ep[-1])
+        out[rows] = Slerp(t_ep, Rotation.from_quat(quats[span]))(lead_t).as_quat()
+    return out
+
+
 def pose_action(config: PolicyConfig, ee_quaternion: np.ndarray) -> np.ndarray:
-    """Training label from end-effector quaternions (..., 4): Euler (HITL-D) or 6-D (HITL-HGD)."""
-    return matrix_to_action(config.method, quaternion_to_matrix(ee_quaternion)).astype(np.float32)
+    """Training label from end-effector quaternions (..., 4): Euler of ``R_ref^T R`` (HITL-D) or 6-D."""
+    return matrix_to_action(config, quaternion_to_matrix(ee_quaternion)).astype(np.float32)
+
+
+def resolve_euler_reference(config: PolicyConfig, demos: Demonstrations, episodes=None) -> PolicyConfig:
+    """An Euler-action config with ``euler_reference`` fitted to its training labels when it has none.
+
+    The reference is :func:`~hitl_study.policy.rotations.seam_free_reference` of the labels of
+    the subsampled steps of ``episodes`` (lead included); other configs come back unchanged.
+    """
+    if not config.euler_action or config.euler_reference is not None:
+        return config
+    indices = subsample_indices(demos.episode_ends, config.training.subsample_steps, episodes)
+    ref = seam_free_reference(quaternion_to_matrix(label_quaternions(config, demos, indices)))
+    return dataclasses.replace(config, euler_reference=tuple(round(float(v), 8)
+                                                             for v in matrix_to_quaternion(ref)))
 
 
 def resolve_task_objects(config: PolicyConfig, demos: Demonstrations) -> PolicyConfig:
@@ -166,7 +244,7 @@ def resolve_task_objects(config: PolicyConfig, demos: Demonstrations) -> PolicyC
     return dataclasses.replace(config, task_objects=tuple(demos.task_objects))
 
 
-def build_training_set(config: PolicyConfig, demos: Demonstrations, *, episodes=None, seed: int = 0,
+def build_training_set(config: PolicyConfig, demos: Demonstrations, *, episodes=None,
                        show_progress: bool = True) -> dict:
     """Observations and actions of the evenly subsampled steps, ready for training.
 
@@ -177,8 +255,6 @@ def build_training_set(config: PolicyConfig, demos: Demonstrations, *, episodes=
     demos : Demonstrations
     episodes : iterable of int, optional
         Episodes to use (default all).
-    seed : int
-        FPS start points (``seed + step index``).
     show_progress : bool
 
     Returns
@@ -186,11 +262,11 @@ def build_training_set(config: PolicyConfig, demos: Demonstrations, *, episodes=
     dict
         ``point_cloud`` (F, n, C) float32, ``state`` (F, S) float32, ``action`` (F, A) float32 and
         ``index`` (F,) int64 (the global step numbers used); frames with a non-finite state (an
-        unseen centroid) are left out.
+        unseen centroid) are left out. The action is the orientation ``label_lead_s`` later.
     """
     indices = subsample_indices(demos.episode_ends, config.training.subsample_steps, episodes)
     points, states, kept = [], [], []
-    quats = np.asarray(demos.array(K.EE_QUATERNION)[indices])
+    quats = label_quaternions(config, demos, indices)
     with Progress(disable=not show_progress, transient=True) as progress:
         job = progress.add_task(f"{config.method}: observations", total=len(indices))
         for chunk in np.array_split(indices, max(1, len(indices) // 64)):
@@ -200,7 +276,7 @@ def build_training_set(config: PolicyConfig, demos: Demonstrations, *, episodes=
                         K.CENTROIDS: {p: c[j] for p, c in steps[K.CENTROIDS].items()}}
                 if K.POINT_LABELS in steps:
                     step[K.POINT_LABELS] = steps[K.POINT_LABELS][j]
-                obs = step_observation(config, step, demos, seed=seed + int(index))
+                obs = step_observation(config, step, demos)
                 if np.isfinite(obs[K.OBS_STATE]).all():
                     points.append(obs[K.OBS_POINT_CLOUD])
                     states.append(obs[K.OBS_STATE])

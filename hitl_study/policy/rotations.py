@@ -194,3 +194,65 @@ def geodesic_angle_deg(r_a: Array, r_b: Array) -> Array:
         return torch.rad2deg(torch.acos(((trace - 1) / 2).clamp(-1.0, 1.0)))
     trace = np.sum(np.asarray(r_a) * np.asarray(r_b), axis=(-1, -2))
     return np.degrees(np.arccos(np.clip((trace - 1) / 2, -1.0, 1.0)))
+
+
+def seam_distance_deg(matrix: np.ndarray) -> np.ndarray:
+    """Angular distance (degrees, 0..90) of rotations from the extrinsic-xyz gimbal lock.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (..., 3, 3)
+
+    Returns
+    -------
+    ndarray, shape (...)
+        ``90 - |pitch|``: the angle between ``R e_x`` and the nearest of ``+-e_z``, i.e. how far
+        ``R`` is from the set where roll and yaw are not separable (pitch = +-90 deg).
+    """
+    r20 = np.clip(np.asarray(matrix, dtype=np.float64)[..., 2, 0], -1.0, 1.0)
+    return 90.0 - np.degrees(np.abs(np.arcsin(r20)))
+
+
+def _axis_rotations() -> np.ndarray:
+    """The 24 rotations that permute the coordinate axes (signed permutation matrices, det +1)."""
+    out = []
+    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
+        for signs in np.ndindex(2, 2, 2):
+            m = np.zeros((3, 3))
+            m[range(3), perm] = [1 - 2 * s for s in signs]
+            if np.linalg.det(m) > 0:
+                out.append(m)
+    return np.asarray(out)
+
+
+def seam_free_reference(matrices: np.ndarray) -> np.ndarray:
+    """A reference rotation ``R_ref`` that keeps ``R_ref^T R`` of every given ``R`` far from the seam.
+
+    Parameters
+    ----------
+    matrices : ndarray, shape (N, 3, 3)
+        The orientations to represent (a policy's training labels).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``M C``: ``M`` is the chordal mean of the rotations (the rotation nearest to their sum, by
+        SVD), ``C`` the one of the 24 axis-permuting rotations whose frame maximises the smallest
+        :func:`seam_distance_deg` of ``(M C)^T R`` over the set.
+
+    Notes
+    -----
+    Relative to their mean the orientations spread at most half their range about any axis, and
+    choosing which of the mean's axes is called x, y, z puts the widest spread on roll or yaw,
+    which have no singularity (docs/policy.md, "Euler seam").
+    """
+    matrices = np.asarray(matrices, dtype=np.float64).reshape(-1, 3, 3)
+    u, _, vt = np.linalg.svd(matrices.sum(axis=0))
+    mean = u @ np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))]) @ vt
+    best, best_distance = mean, -1.0
+    for c in _axis_rotations():
+        ref = mean @ c
+        distance = float(seam_distance_deg(ref.T @ matrices).min())
+        if distance > best_distance + 1e-9:
+            best, best_distance = ref, distance
+    return best

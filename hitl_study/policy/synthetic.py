@@ -24,6 +24,7 @@ COLOURS = {0: (0.5, 0.5, 0.5), 1: (0.15, 0.15, 0.15), 2: (0.1, 0.8, 0.2), 3: (0.
            4: (0.1, 0.2, 0.9)}
 CAMERA_EYE, CAMERA_TARGET = np.array([1.15, -0.45, 0.65]), np.array([0.45, 0.0, 0.02])
 START = np.array([0.45, 0.0, 0.45])
+SYNTHETIC_HZ = 30.0  # steps per second of the synthetic episodes (time_s)
 POINTING_DOWN = Rotation.from_euler("xyz", [np.pi, 0.0, 0.0])
 
 
@@ -102,7 +103,8 @@ def synthetic_episode(rng: np.random.Generator, steps: int, points_per_step: int
     joints[:, 0] += s * red[1]
     return DemonstrationEpisode(point_cloud=cloud, ee_position=positions.astype(np.float32),
                                 ee_quaternion=quats.astype(np.float32), gripper=gripper,
-                                joint_positions=joints, centroids=centroids, point_labels=labels)
+                                joint_positions=joints, centroids=centroids, point_labels=labels,
+                                time_s=(np.arange(steps) / SYNTHETIC_HZ).astype(np.float32))
 
 
 def make_synthetic_demonstrations(path: str | Path, n_episodes: int = 1, steps_per_episode: int = 256,

@@ -33,7 +33,7 @@ from hitl_study.policy.checkpoint import load_checkpoint, save_checkpoint
 from hitl_study.policy.configuration import HITL_HGD, PolicyConfig
 from hitl_study.policy.dataset import load_demonstrations
 from hitl_study.policy.modeling import DiffusionPolicy
-from hitl_study.policy.observations import build_training_set, resolve_task_objects
+from hitl_study.policy.observations import build_training_set, resolve_euler_reference, resolve_task_objects
 
 
 @dataclass(frozen=True)
@@ -147,6 +147,18 @@ def _write_loss_curve(history: list[list[float]], csv_path: Path, png_path: Path
     plt.close(fig)
 
 
+def _check_camera(config: PolicyConfig, demos) -> None:
+    """The run-time camera (``camera_size``) must be the one the demonstrations were recorded with."""
+    recorded = demos.attrs.get(K.ATTR_PROVENANCE, {}).get("camera")
+    if config.camera_size is None or not recorded:
+        return
+    size = (int(recorded["width"]), int(recorded["height"]))
+    if size != tuple(config.camera_size):
+        raise UserInputError(f"the demonstrations were recorded at {size[0]}x{size[1]} but the policy's "
+                             f"camera_size is {list(config.camera_size)}; set camera_size to match",
+                             key="camera_size")
+
+
 def _comparable(config_dict: dict) -> dict:
     out = json.loads(json.dumps(config_dict))
     out["training"].pop("steps", None)
@@ -182,8 +194,8 @@ def train(
     epochs : int, optional
         Instead of ``steps``: passes over the training frames (``ceil(frames / batch)`` steps each).
     seed : int, optional
-        Seeds the model initialisation, FPS starts, batches, noise and augmentation
-        (default ``config.seed``).
+        Seeds the model initialisation, batches, noise and augmentation (default ``config.seed``;
+        the observations' subset and FPS start use ``config.seed``, as at run time).
     resume : bool
         Continue the checkpoint at ``out_path`` up to ``steps`` total; its config (apart from
         ``training.steps``) and demonstrations must match.
@@ -209,18 +221,19 @@ def train(
     out_path = Path(out_path)
     demos = load_demonstrations(demos_path)
     config = resolve_task_objects(config, demos)
+    _check_camera(config, demos)
     previous = None
     if resume:
         if not out_path.exists():
             raise UserInputError("nothing to resume: no checkpoint here yet", path=out_path)
         previous = load_checkpoint(out_path)
-        if _comparable(previous["config"]) != _comparable(config.to_dict()):
-            raise UserInputError("the checkpoint was trained with a different config", path=out_path)
         seed = previous["provenance"]["seed"]
         episodes = previous["provenance"]["episodes"]
-
+    config = resolve_euler_reference(config, demos, episodes)  # before the labels are computed
+    if previous is not None and _comparable(previous["config"]) != _comparable(config.to_dict()):
+        raise UserInputError("the checkpoint was trained with a different config", path=out_path)
     torch.manual_seed(seed)
-    data_np = build_training_set(config, demos, episodes=episodes, seed=seed, show_progress=show_progress)
+    data_np = build_training_set(config, demos, episodes=episodes, show_progress=show_progress)
     data = {k: torch.from_numpy(data_np[k]) for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION)}
     frames = len(data[K.ACTION])
     tc = config.training

@@ -13,9 +13,12 @@ torch.set_num_threads(1)
 
 
 def tiny_config(method: str, training: dict | None = None, **overrides):
-    """A seeded config small enough to train in seconds (same structure as the presets)."""
+    """A seeded config small enough to train in seconds (same structure as the presets).
+
+    The label is the frame's own orientation (no lead) unless ``label_lead_s`` is given: the
+    tests of reproduction compare against the demonstrated orientations themselves."""
     return make_config(
-        method, "fast", **{"n_points": 128, "state_hidden_dim": 32, **overrides},
+        method, "fast", **{"n_points": 128, "state_hidden_dim": 32, "label_lead_s": 0.0, **overrides},
         encoder=dict(hidden_dims=(16, 32), out_dim=32),
         unet=dict(down_dims=(32, 64), step_embed_dim=32),
         training={"batch_size": 32, "lr": 3e-3, "warmup_steps": 10, "subsample_steps": 64,

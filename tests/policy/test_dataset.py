@@ -84,7 +84,7 @@ def test_subsample_indices_even_and_per_episode():
 
 
 def test_hitl_d_observation_crops_samples_and_centres():
-    config = make_config("hitl_d", n_points=64)
+    config = make_config("hitl_d", n_points=64, self_filter=False)
     rng = np.random.default_rng(0)
     inside = np.column_stack([rng.uniform(0.2, 0.6, (500, 3)), rng.uniform(0, 1, (500, 3))])
     outside = np.column_stack([np.full((300, 1), 5.0), rng.uniform(size=(300, 5))])  # x beyond the box
@@ -95,14 +95,30 @@ def test_hitl_d_observation_crops_samples_and_centres():
     np.testing.assert_allclose(pts[:, :3].mean(axis=0), 0.0, atol=1e-6)
     assert np.ptp(pts[:, 0]) < 0.41  # only the cropped points (no x = 5 m outliers)
     np.testing.assert_allclose(obs[K.OBS_STATE], [0.4, 0.1, 0.3], rtol=1e-6)
-    few = hitl_d_observation(config, inside[:10], [0, 0, 0])  # fewer points than asked: repeats
+    few = hitl_d_observation(config, inside[:10], [0, 0, 0])  # fewer points than asked: tiled
     assert few[K.OBS_POINT_CLOUD].shape == (64, 6)
+    _, repeats = np.unique(few[K.OBS_POINT_CLOUD], axis=0, return_counts=True)
+    assert len(repeats) == 10 and repeats.min() >= 6  # every point, each 6 or 7 times
     with pytest.raises(UserInputError, match="no points"):
         hitl_d_observation(config, outside, [0, 0, 0])
 
 
+def test_hitl_d_table_plane_and_robot_points_are_dropped():
+    config = make_config("hitl_d", n_points=64)
+    rng = np.random.default_rng(1)
+    table = np.column_stack([rng.uniform(0.2, 0.9, (900, 2)), np.zeros(900), np.full((900, 3), 0.5)])
+    objects = np.column_stack([rng.uniform(0.4, 0.5, (100, 2)), rng.uniform(0.01, 0.05, 100), np.ones((100, 3))])
+    robot = np.column_stack([rng.uniform(0.3, 0.6, (300, 3)), np.zeros((300, 3))])
+    cloud = np.concatenate([table, objects, robot])
+    mask = np.r_[np.zeros(1000, bool), np.ones(300, bool)]
+    pts = hitl_d_observation(config, cloud, [0, 0, 0], mask)[K.OBS_POINT_CLOUD]
+    np.testing.assert_array_equal(pts[:, 3:], 1.0)  # only the objects' (white) points are left
+    with pytest.raises(UserInputError, match="robot's point mask"):
+        hitl_d_observation(config, cloud, [0, 0, 0])
+
+
 def test_fast_preset_pre_samples_before_fps_and_is_seeded():
-    config = make_config("hitl_d", n_points=64, fps_input_max=128)
+    config = make_config("hitl_d", n_points=64, fps_input_max=128, self_filter=False)
     cloud = np.column_stack([np.random.default_rng(2).uniform(0.2, 0.6, (5000, 3)), np.zeros((5000, 3))])
     a = hitl_d_observation(config, cloud, [0, 0, 0], seed=3)[K.OBS_POINT_CLOUD]
     b = hitl_d_observation(config, cloud, [0, 0, 0], seed=3)[K.OBS_POINT_CLOUD]

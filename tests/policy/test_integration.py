@@ -63,8 +63,10 @@ def checkpoint(recorded, tmp_path_factory):
 def test_recorded_dataset_has_the_documented_arrays(recorded):
     root = zarr.open_group(str(recorded), mode="r")
     data = root["data"]
-    n_rows = 160 * 120
+    n_rows = data["point_cloud"].shape[1]  # the largest frame's points without the table
+    assert 5_000 < n_rows < 320 * 240 // 3
     assert data["point_cloud"].shape == (FRAMES, n_rows, 6)
+    assert data["time_s"].shape == (FRAMES,) and np.all(np.diff(data["time_s"][:]) > 0)
     assert data["point_labels"].shape == (FRAMES, n_rows)
     for name, shape in (("ee_position", (3,)), ("ee_quaternion", (4,)), ("gripper", ()),
                         ("joint_positions", (7,))):
@@ -75,15 +77,17 @@ def test_recorded_dataset_has_the_documented_arrays(recorded):
     assert prov["task"] == TASK and prov["source"] == "simulated" and prov["seeds"] == [0]
     assert prov["frames"] == FRAMES and prov["ticks"][0] > 300
     assert attrs["task_objects"] == ["screwdriver", "cylinder"]
-    assert attrs["point_label_prompts"]["1"] == "gripper"
+    assert attrs["point_label_prompts"]["1"] == "robot" and attrs["point_label_prompts"]["2"] == "gripper"
+    assert prov["camera"] == {"width": 320, "height": 240}
     assert root["meta"]["episode_ends"][:].tolist() == [FRAMES]
     cloud = data["point_cloud"][0]
     valid = np.isfinite(cloud[:, 0])
-    assert valid.sum() > 10_000 and np.isnan(cloud[~valid]).all()  # NaN padding after the points
+    assert valid.sum() > 5_000 and np.isnan(cloud[~valid]).all()  # NaN padding after the points
+    assert valid[:valid.sum()].all()
     assert (cloud[valid, 2] > 0.2).all()  # camera frame: depth along +z, beyond the near plane
     # centroids are the camera-frame mean of the labelled points
     labels = data["point_labels"][0]
-    gripper = cloud[labels == 1, :3].mean(axis=0)
+    gripper = cloud[labels == 2, :3].mean(axis=0)
     np.testing.assert_allclose(data["centroids"]["gripper"][0], gripper, atol=1e-5)
     # camera_to_base maps the gripper centroid next to the stored end-effector position
     pose = np.asarray(attrs["camera_to_base"])

@@ -22,7 +22,7 @@ from .conftest import tiny_config
 def _errors_on_own_frames(policy, demos_path):
     data = build_training_set(policy.config, load_demonstrations(demos_path), show_progress=False)
     pred = policy.predict_batch({K.OBS_POINT_CLOUD: data[K.OBS_POINT_CLOUD], K.OBS_STATE: data[K.OBS_STATE]})
-    truth = action_to_matrix(policy.config.method, data[K.ACTION])
+    truth = action_to_matrix(policy.config, data[K.ACTION])
     return geodesic_angle_deg(pred, truth), truth
 
 
@@ -40,9 +40,12 @@ def test_hitl_d_reproduces_its_demonstration(trained_d, one_demo):
     # the demonstration really turns (so a constant guess would fail) ...
     spread = geodesic_angle_deg(truth[0], truth[-1])
     assert spread > 30
-    # ... and it crosses the Euler roll seam at +-180 deg
+    # ... and in base-frame Euler angles it sits on the roll seam at +-180 deg, which the fitted
+    # reference rotation moves away: the policy's own roll stays far from +-180
     roll = np.degrees(np.arctan2(truth[:, 2, 1], truth[:, 2, 2]))
-    assert roll.max() > 170 and roll.min() < -170
+    assert np.abs(roll).min() > 165 and np.abs(roll).max() > 179.9
+    own = np.degrees(build_training_set(policy.config, load_demonstrations(one_demo), show_progress=False)[K.ACTION])
+    assert np.abs(own[:, 0]).max() < 45
 
 
 def test_loss_decreases_and_curve_is_saved(trained_d):
