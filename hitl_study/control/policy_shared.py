@@ -163,18 +163,27 @@ class PolicySource:
         raw["centroids"] = centroids_from_masks(cloud, masks)
         return raw
 
-    def infer(self, raw: dict) -> np.ndarray:
-        """Perception + inference on a captured observation; sets ``latency_s``."""
+    def observe(self, raw: dict) -> dict | None:
+        """The policy's observation of a captured frame (None: a HITL-HGD prompt is hidden).
+
+        The same functions build the training set from stored frames
+        (:func:`hitl_study.policy.observations.step_observation`), with the same seed.
+        """
         from hitl_study.policy.observations import hitl_d_observation, hitl_hgd_observation
 
         cfg = self.policy.config
         if self.method == "hitl_d":
-            obs = hitl_d_observation(cfg, raw["cloud"], raw["ee_position"], raw["robot_mask"])
-        else:
-            if not all(np.isfinite(c).all() for c in raw["centroids"].values()):
-                self.latency_s = time.perf_counter() - raw["t0"]
-                return self._target  # a prompt is hidden: keep the last target
-            obs = hitl_hgd_observation(cfg, raw["segmented"], raw["centroids"])
+            return hitl_d_observation(cfg, raw["cloud"], raw["ee_position"], raw["robot_mask"])
+        if not all(np.isfinite(c).all() for c in raw["centroids"].values()):
+            return None
+        return hitl_hgd_observation(cfg, raw["segmented"], raw["centroids"])
+
+    def infer(self, raw: dict) -> np.ndarray:
+        """Perception + inference on a captured observation; sets ``latency_s``."""
+        obs = self.observe(raw)
+        if obs is None:
+            self.latency_s = time.perf_counter() - raw["t0"]
+            return self._target  # a prompt is hidden: keep the last target
         target = self.policy.predict(obs)
         self.latency_s = time.perf_counter() - raw["t0"]
         self.query_latencies_s.append(self.latency_s)

@@ -161,6 +161,15 @@ class _Capture:
             point_labels=labels, time_s=np.asarray(r["time"], dtype=np.float32))
 
 
+def dataset_attrs(scene: TaskScene) -> dict:
+    """``task_objects``, ``point_label_prompts`` and ``camera_to_base`` of frames stored by :class:`_Capture`
+    (keyword arguments of :func:`~hitl_study.policy.dataset.write_demonstrations`)."""
+    labels = [*LABEL_PROMPTS_BEFORE, *policy_prompts(scene)]
+    return {"task_objects": tuple(prompt_key(p) for p in scene.task.object_names()),
+            "point_label_prompts": {i: prompt_key(p) for i, p in enumerate(labels, start=1)},
+            "camera_to_base": camera_to_base(scene)}
+
+
 def check_replay(first: np.ndarray, replay: np.ndarray, seed: int) -> None:
     """Raise ``RuntimeError`` unless pass 2 reproduced pass 1's end-effector positions exactly."""
     if first.shape != replay.shape or not np.array_equal(first, replay):
@@ -392,9 +401,7 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
                     kept.append(data)
                     result.episodes.append(info)
                     progress.advance(overall)
-        camera_pose = camera_to_base(scene)
-        label_prompts = [*LABEL_PROMPTS_BEFORE, *policy_prompts(scene)]
-        objects = tuple(prompt_key(p) for p in scene.task.object_names())
+        attrs = dataset_attrs(scene)
         control_hz = float(scene.world.control_hz)
     finally:
         scene.close()
@@ -414,8 +421,6 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         "control_hz": control_hz, "layouts": None if layouts is None else [int(v) for v in layouts], "table_rows": "left out",
     }
     n_rows = max(1, max(c.max_rows for c in kept))
-    write_demonstrations(out, (c.episode(n_rows) for c in kept), provenance, task_objects=objects,
-                         point_label_prompts={i: prompt_key(p) for i, p in enumerate(label_prompts, start=1)},
-                         camera_to_base=camera_pose, overwrite=overwrite)
+    write_demonstrations(out, (c.episode(n_rows) for c in kept), provenance, overwrite=overwrite, **attrs)
     result.wall_s = time.perf_counter() - start
     return result
