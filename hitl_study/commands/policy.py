@@ -83,16 +83,31 @@ def record_demos(
                   "every replay matched its first pass")
 
 
+def _int_list(text: str, option: str) -> tuple[int, ...]:
+    """``"1,2"`` -> (1, 2); a one-line UserInputError naming the option otherwise."""
+    from hitl_study.errors import UserInputError
+
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise UserInputError(f"{option} {text!r}: expected comma-separated layout seeds (integers)") from None
+
+
 @app.command("train-all")
 def train_all_command(
     out: Path = typer.Option(Path("policies"), "--out", help="Folder of the checkpoints."),
-    episodes: int = typer.Option(3, "--episodes", min=1, help="Training episodes per task (+1 held out)."),
-    steps: int = typer.Option(700, "--steps", min=1, help="Optimiser steps per policy."),
-    time_budget_s: float = typer.Option(170.0, "--time-budget-s", help="Wall-clock cap per training run."),
+    episodes: int = typer.Option(3, "--episodes", min=1,
+                                 help="Training episodes per task on the study layout (seed 0)."),
+    extra_layouts: str = typer.Option("", "--extra-layouts",
+                                      help="Comma-separated layout seeds of one more training episode each."),
+    steps: int = typer.Option(1200, "--steps", min=1, help="Optimiser steps per policy."),
+    time_budget_s: float = typer.Option(200.0, "--time-budget-s", help="Wall-clock cap per training run."),
     methods: str = typer.Option("hitl_d", "--methods", help="Comma-separated: hitl_d, hitl_hgd."),
     tasks: str = typer.Option("unstack,screwdriver,shape_match", "--tasks", help="Comma-separated tasks."),
     frames: int | None = typer.Option(None, "--frames", help="Stored frames per episode (default per method)."),
-    held_out: bool = typer.Option(True, "--held-out/--no-held-out", help="Record one episode to test on."),
+    held_out: bool = typer.Option(True, "--held-out/--no-held-out",
+                                  help="Record two held-out episodes (study layout by another expert draw, "
+                                       "another layout) and report the errors on them."),
     force: bool = typer.Option(False, "--force", help="Retrain policies that exist."),
 ) -> None:
     """Record demonstrations and train the fast policies a protocol needs (stage 1: hitl_d x 3 tasks)."""
@@ -101,5 +116,6 @@ def train_all_command(
     console = Console()
     train_all(out, methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
               tasks=tuple(t.strip() for t in tasks.split(",") if t.strip()), episodes=episodes,
+              extra_layouts=_int_list(extra_layouts, "--extra-layouts"),
               held_out=held_out, steps=steps, time_budget_s=time_budget_s, frames=frames, force=force,
               log=console.print)

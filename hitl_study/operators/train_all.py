@@ -1,11 +1,18 @@
 """``hitl-study train-all``: demonstrations + fast policies for every (method, task) a protocol needs.
 
-Per (method, task): record ``episodes`` training episodes plus one held-out episode with the
-scripted demonstrator (:func:`~hitl_study.operators.recording.record_demonstrations`), train the
-method's ``fast`` preset on the training episodes, and measure the median orientation error on
-the held-out episode's frames. Checkpoints go to ``<out>/<method>_<task>.pt`` (the names the
-``hitl_d`` / ``hitl_hgd`` controllers look for), demonstrations to ``<out>/demos/``, and a JSON
-summary to ``<out>/summary.json``.
+Per (method, task), with the scripted demonstrator
+(:func:`~hitl_study.operators.recording.record_demonstrations`):
+
+* training episodes on the study layout (layout seed 0, every study trial's), one per
+  demonstrator seed ``seed, seed + 1, ...``, plus one episode per extra layout (``extra_layouts``);
+* two held-out episodes: the study layout by another expert draw (demonstrator seed
+  ``HELD_OUT_SEED``), and another layout (``held_out_layout``);
+* train the method's ``fast`` preset on the training episodes, then measure the median orientation
+  error on each held-out episode, split by the targets' distance from the Euler seam, and the
+  points per object of the observations.
+
+Checkpoints go to ``<out>/<method>_<task>.pt`` (the names the ``hitl_d`` / ``hitl_hgd`` controllers
+look for), demonstrations to ``<out>/demos/``, and a JSON summary to ``<out>/summary.json``.
 """
 
 from __future__ import annotations
@@ -19,45 +26,130 @@ from pathlib import Path
 import numpy as np
 
 from hitl_study.errors import UserInputError
-from hitl_study.operators.recording import DEFAULT_FRAMES, record_demonstrations
+from hitl_study.operators.recording import DEFAULT_FRAMES, RECORD_CAMERA, record_demonstrations
 
 STAGE1_TASKS = ("unstack", "screwdriver", "shape_match")
-# the scripted demonstrator rarely finishes unstack; more tries cost ~10 s each
+STUDY_LAYOUT = 0
+HELD_OUT_SEED = 100  # demonstrator seed of the held-out draw (training draws are 0, 1, 2, ...)
+HELD_OUT_LAYOUT = 1
+# the scripted demonstrator does not always finish unstack; more tries cost ~10 s each
 ATTEMPTS_PER_EPISODE = 2
 SUMMARY_FILE = "summary.json"
+HELD_OUT_NAMES = ("study_layout_other_draw", "other_layout")
 
 
-def held_out_error_deg(checkpoint: Path, demos_path: Path, episodes: list[int]) -> dict:
-    """Orientation error of a checkpoint on demonstration frames.
+def held_out_figures(checkpoint: Path, demos_path: Path, episodes: list[int]) -> dict:
+    """Errors of a checkpoint on held-out episodes, its seam split and points per object.
+
+    Parameters
+    ----------
+    checkpoint : Path
+    demos_path : Path
+        The held-out dataset.
+    episodes : list of int
+        Its episodes, in :data:`HELD_OUT_NAMES` order.
 
     Returns
     -------
     dict
-        ``median_deg``, ``p90_deg``, ``frames``.
+        Per held-out name :func:`~hitl_study.policy.evaluation.error_figures`; ``seam_split``
+        (both episodes); ``policy_seam_distance_min_deg``; and, for HITL-D, ``points_per_object``.
     """
-    from hitl_study.policy import keys as K
     from hitl_study.policy.checkpoint import load_policy
     from hitl_study.policy.dataset import load_demonstrations
-    from hitl_study.policy.modeling import action_to_matrix
-    from hitl_study.policy.observations import build_training_set
-    from hitl_study.policy.rotations import geodesic_angle_deg
+    from hitl_study.policy.evaluation import (
+        error_figures,
+        frame_errors,
+        points_per_prompt,
+        policy_seam_distance_deg,
+        seam_split,
+    )
 
     policy = load_policy(checkpoint)
-    data = build_training_set(policy.config, load_demonstrations(demos_path), episodes=episodes,
-                              show_progress=False)
-    preds = [policy.predict_batch({K.OBS_POINT_CLOUD: data[K.OBS_POINT_CLOUD][i:i + 64],
-                                   K.OBS_STATE: data[K.OBS_STATE][i:i + 64]})
-             for i in range(0, len(data[K.ACTION]), 64)]
-    err = geodesic_angle_deg(np.concatenate(preds), action_to_matrix(policy.config.method, data[K.ACTION]))
-    return {"median_deg": round(float(np.median(err)), 2), "p90_deg": round(float(np.percentile(err, 90)), 2),
-            "frames": int(len(err))}
+    demos = load_demonstrations(demos_path)
+    out: dict = {}
+    errs, targets = [], []
+    for name, episode in zip(HELD_OUT_NAMES, episodes):
+        err, tgt = frame_errors(policy, demos, [episode])
+        out[name] = error_figures(err)
+        errs.append(err)
+        targets.append(tgt)
+    err, tgt = np.concatenate(errs), np.concatenate(targets)
+    out["seam_split"] = seam_split(err, tgt)
+    out["policy_seam_distance_min_deg"] = policy_seam_distance_deg(policy.config, tgt)
+    if policy.config.euler_action:
+        out["points_per_object"] = points_per_prompt(policy.config, demos, episodes[:1])
+    return out
+
+
+def _record(task: str, path: Path, layouts: list[int], seed: int, frames: int, camera, show_progress: bool):
+    start = time.perf_counter()
+    rec = record_demonstrations(task, path, len(layouts), seed=seed, frames=frames, layouts=layouts,
+                                camera=camera, max_attempts=ATTEMPTS_PER_EPISODE * len(layouts),
+                                keep_failed=True, overwrite=True, show_progress=show_progress)
+    return rec, time.perf_counter() - start
+
+
+def _episodes_note(rec) -> list[dict]:
+    return [{"layout": e.seed, "demonstrator_seed": e.demonstrator_seed, "ticks": e.ticks,
+             "success": e.success} for e in rec.episodes]
+
+
+def train_one(method: str, task: str, out: Path, *, episodes: int, extra_layouts: tuple[int, ...],
+              held_out: bool, steps: int, time_budget_s: float | None, frames: int | None, seed: int,
+              overrides: dict | None, show_progress: bool, log: Callable[[str], None]) -> dict:
+    """Record, train and measure one (method, task); returns its summary entry (see :func:`train_all`)."""
+    from hitl_study.policy.presets import make_config
+    from hitl_study.policy.training import train
+
+    name = f"{method}_{task}"
+    checkpoint = out / f"{name}.pt"
+    config = make_config(method, "fast")
+    if overrides:
+        config = dataclasses.replace(config, **overrides)
+    camera = RECORD_CAMERA if config.camera_size is None else dataclasses.replace(
+        RECORD_CAMERA, width=config.camera_size[0], height=config.camera_size[1])
+    n_frames = frames or DEFAULT_FRAMES[method]
+    layouts = [STUDY_LAYOUT] * episodes + list(extra_layouts)
+    demos = out / "demos" / f"{name}.zarr"
+    rec, record_s = _record(task, demos, layouts, seed, n_frames, camera, show_progress)
+    log(f"{name}: recorded {len(rec.episodes)} training episodes {_episodes_note(rec)} in {record_s:.1f} s")
+    held, held_s = None, 0.0
+    if held_out:
+        held_path = out / "demos" / f"{name}_held_out.zarr"
+        held, held_s = _record(task, held_path, [STUDY_LAYOUT, HELD_OUT_LAYOUT], HELD_OUT_SEED, n_frames,
+                               camera, show_progress)
+        log(f"{name}: recorded held-out episodes {_episodes_note(held)} in {held_s:.1f} s")
+    t0 = time.perf_counter()
+    result = train(config, demos, checkpoint, steps=steps, seed=seed, time_budget_s=time_budget_s,
+                   show_progress=show_progress)
+    train_s = time.perf_counter() - t0
+    log(f"{name}: trained {result.steps} steps on {result.frames} frames in {train_s:.1f} s, "
+        f"final loss {result.final_loss:.4f}")
+    t0 = time.perf_counter()
+    figures = held_out_figures(checkpoint, held_path, [0, 1]) if held is not None else None
+    eval_s = time.perf_counter() - t0
+    if figures is not None:
+        log(f"{name}: held-out median error {figures[HELD_OUT_NAMES[0]]['median_deg']} deg (study layout, "
+            f"other draw), {figures[HELD_OUT_NAMES[1]]['median_deg']} deg (layout {HELD_OUT_LAYOUT})")
+    return {
+        "method": method, "task": task, "train_episodes": _episodes_note(rec),
+        "held_out_episodes": _episodes_note(held) if held is not None else [],
+        "rejected_attempts": rec.rejected, "frames": result.frames, "steps": result.steps,
+        "record_s": round(record_s + held_s, 1), "train_s": round(train_s, 1), "eval_s": round(eval_s, 1),
+        "policy_s": round(record_s + held_s + train_s + eval_s, 1),
+        "final_loss": round(float(result.final_loss), 5), "held_out": figures,
+        "label_lead_s": config.label_lead_s, "checkpoint": str(checkpoint),
+        "checkpoint_mb": round(checkpoint.stat().st_size / 1e6, 2),
+    }
 
 
 def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl_d",),
-              tasks: tuple[str, ...] = STAGE1_TASKS, episodes: int = 3, held_out: bool = True,
-              steps: int = 700, time_budget_s: float | None = 170.0, frames: int | None = None,
-              seed: int = 0, force: bool = False, threads: int = 2, overrides: dict | None = None,
-              show_progress: bool = True, log: Callable[[str], None] = print) -> dict:
+              tasks: tuple[str, ...] = STAGE1_TASKS, episodes: int = 3, extra_layouts: tuple[int, ...] = (),
+              held_out: bool = True, steps: int = 1200, time_budget_s: float | None = 200.0,
+              frames: int | None = None, seed: int = 0, force: bool = False, threads: int = 2,
+              overrides: dict | None = None, show_progress: bool = True,
+              log: Callable[[str], None] = print) -> dict:
     """Record demonstrations and train one fast policy per (method, task).
 
     Parameters
@@ -68,10 +160,13 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
         ``hitl_d`` and / or ``hitl_hgd``.
     tasks : tuple of str
     episodes : int
-        Training episodes per task. Up to ``2 x`` (episodes + held-out) seeds are tried; when
-        fewer succeed, the longest failed attempts fill up (the summary says which).
+        Training episodes per task on the study layout (demonstrator seeds ``seed ...``). Up to
+        ``2 x`` as many attempts are made; when fewer succeed, the longest failed attempts fill up
+        (the summary marks them ``success: false``).
+    extra_layouts : tuple of int
+        Layout seeds of one more training episode each.
     held_out : bool
-        Record one more episode and report the error on it.
+        Record the two held-out episodes and report the errors on them.
     steps : int
         Optimiser steps (the cosine schedule's length).
     time_budget_s : float, optional
@@ -79,7 +174,7 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
     frames : int, optional
         Stored frames per episode (default 256 HITL-D, 1024 HGD).
     seed : int
-        First demonstration seed.
+        First demonstrator seed; also the training seed.
     force : bool
         Retrain (and re-record) policies that exist.
     threads : int
@@ -93,19 +188,20 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
     Returns
     -------
     dict
-        The summary: ``"<method>_<task>"`` -> ``episodes``, ``frames``, ``steps``, ``record_s``,
-        ``train_s``, ``final_loss``, ``held_out`` (error dict or None), ``checkpoint``; plus
-        ``total_s``. Written to ``<out>/summary.json`` (merged with earlier runs).
+        The summary: ``"<method>_<task>"`` -> ``train_episodes`` / ``held_out_episodes`` (layout,
+        demonstrator seed, ticks, success), ``frames``, ``steps``, ``record_s``, ``train_s``,
+        ``eval_s``, ``policy_s``, ``final_loss``, ``held_out`` (:func:`held_out_figures` or None),
+        ``label_lead_s``, ``checkpoint``; plus ``total_s`` of this run. Written to
+        ``<out>/summary.json`` (merged with earlier runs).
     """
     import torch
-
-    from hitl_study.policy.presets import make_config
-    from hitl_study.policy.training import train
 
     out = Path(out)
     unknown = [m for m in methods if m not in DEFAULT_FRAMES]
     if unknown:
         raise UserInputError(f"--methods {unknown}: expected {', '.join(DEFAULT_FRAMES)}")
+    if episodes < 1:
+        raise UserInputError(f"--episodes {episodes}: expected >= 1")
     summary_path = out / SUMMARY_FILE
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
     torch.set_num_threads(threads)
@@ -113,45 +209,13 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
     for method in methods:
         for task in tasks:
             name = f"{method}_{task}"
-            checkpoint = out / f"{name}.pt"
-            if checkpoint.is_file() and not force:
-                log(f"{name}: {checkpoint} exists, skipped (--force retrains)")
+            if (out / f"{name}.pt").is_file() and not force:
+                log(f"{name}: {out / f'{name}.pt'} exists, skipped (--force retrains)")
                 continue
-            n_frames = frames or DEFAULT_FRAMES[method]
-            demos = out / "demos" / f"{name}.zarr"
-            t0 = time.perf_counter()
-            wanted = episodes + int(held_out)
-            rec = record_demonstrations(task, demos, wanted, seed=seed, frames=n_frames,
-                                        max_attempts=ATTEMPTS_PER_EPISODE * wanted, keep_failed=True,
-                                        overwrite=True, show_progress=show_progress)
-            record_s = time.perf_counter() - t0
-            failed_kept = [e.seed for e in rec.episodes if not e.success]
-            log(f"{name}: recorded {len(rec.episodes)} episodes (seeds {[e.seed for e in rec.episodes]}, "
-                f"{len(rec.rejected)} failed attempts) in {record_s:.1f} s"
-                + (f"; too few successes: used the failed attempts {failed_kept} up to their "
-                   "first reset" if failed_kept else ""))
-            config = make_config(method, "fast")
-            if overrides:
-                config = dataclasses.replace(config, **overrides)
-            t0 = time.perf_counter()
-            result = train(config, demos, checkpoint, steps=steps, seed=seed, episodes=list(range(episodes)),
-                           time_budget_s=time_budget_s, show_progress=show_progress)
-            train_s = time.perf_counter() - t0
-            log(f"{name}: trained {result.steps} steps on {result.frames} frames in {train_s:.1f} s, "
-                f"final loss {result.final_loss:.4f}")
-            error = held_out_error_deg(checkpoint, demos, [episodes]) if held_out else None
-            if error is not None:
-                log(f"{name}: held-out median orientation error {error['median_deg']} deg "
-                    f"({error['frames']} frames)")
-            summary[name] = {
-                "method": method, "task": task, "episodes": episodes, "held_out_episodes": int(held_out),
-                "seeds": [e.seed for e in rec.episodes], "rejected_seeds": rec.rejected,
-                "failed_episodes_used": failed_kept,
-                "frames": result.frames, "steps": result.steps, "record_s": round(record_s, 1),
-                "train_s": round(train_s, 1), "final_loss": round(float(result.final_loss), 5),
-                "held_out": error, "checkpoint": str(checkpoint),
-                "checkpoint_mb": round(checkpoint.stat().st_size / 1e6, 2),
-            }
+            summary[name] = train_one(method, task, out, episodes=episodes, extra_layouts=tuple(extra_layouts),
+                                      held_out=held_out, steps=steps, time_budget_s=time_budget_s,
+                                      frames=frames, seed=seed, overrides=overrides,
+                                      show_progress=show_progress, log=log)
             out.mkdir(parents=True, exist_ok=True)
             summary_path.write_text(json.dumps(summary, indent=2))
     summary["total_s"] = round(time.perf_counter() - start, 1)
