@@ -9,11 +9,15 @@
   raw cloud, with 1 and 2 torch threads;
 * training time (1 torch thread): the fast config trains for a fixed number of steps; the thesis config, which cannot
   converge on this CPU, gets the same wall-clock budget (said in the output: ``budget_note``);
-* orientation error (geodesic, degrees) on the training frames and on held-out episodes.
+* orientation error (geodesic, degrees) on the training frames and on held-out episodes;
+* ``points_per_object``: of HITL-D's 2048 points, how many lie on each stage-1 task object, the
+  table and the robot, on the study layout at the home pose, for the current preset and for the
+  earlier pipeline (no table cut, no self-filter, 160x120), side by side.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import tempfile
 import time
@@ -84,6 +88,40 @@ def _errors(checkpoint: Path, demos, episodes: list[int]) -> dict:
             "p90_deg": round(float(np.percentile(err, 90)), 2), "frames": int(len(err))}
 
 
+STAGE1_TASKS = ("unstack", "screwdriver", "shape_match")
+# the pipeline before the table cut and the self-filter (kept to show the difference)
+EARLIER_HITL_D = {"crop_min": (-0.2, -0.8, -0.05), "crop_max": (1.2, 0.8, 1.0), "self_filter": False,
+                  "camera_size": (160, 120)}
+
+
+def _scene_counts(config, task: str) -> dict:
+    """Points per prompt (of ``n_points``) in HITL-D's observation of ``task``'s study layout."""
+    from hitl_study.operators.recording import RECORD_CAMERA
+    from hitl_study.policy.observations import hitl_d_observation
+    from hitl_study.sim.scene import TaskScene
+
+    width, height = config.camera_size
+    camera = dataclasses.replace(RECORD_CAMERA, width=width, height=height)
+    with TaskScene(task, seed=0, camera=camera) as scene:
+        cloud = scene.point_cloud(in_base=True)
+        prompts = ["table", "robot", *scene.task.object_names()]
+        labels = np.zeros(len(cloud))
+        for i, prompt in enumerate(prompts, start=1):
+            labels[scene.prompt_mask(cloud, prompt)] = i
+        rows = np.column_stack([cloud.xyz, cloud.rgb, labels])
+        obs = hitl_d_observation(config, rows, scene.robot_state().ee_position, labels == 2)
+    sampled = obs[K.OBS_POINT_CLOUD][:, -1]
+    return {prompt: int((sampled == i).sum()) for i, prompt in enumerate(prompts, start=1)}
+
+
+def points_per_object() -> dict:
+    """``"<task>"`` -> ``{"current": counts, "earlier": counts}`` (:func:`_scene_counts`)."""
+    current = make_config("hitl_d")
+    earlier = make_config("hitl_d", **EARLIER_HITL_D)
+    return {task: {"current": _scene_counts(current, task), "earlier": _scene_counts(earlier, task)}
+            for task in STAGE1_TASKS}
+
+
 def run_benchmarks(quick: bool = False) -> dict:
     """Measure the policies' latency, training time and accuracy.
 
@@ -99,7 +137,7 @@ def run_benchmarks(quick: bool = False) -> dict:
         ``params_millions``, ``perception_ms``, ``inference_ms_1thread``, ``inference_ms_2thread``,
         ``step_ms_1thread``, ``train_steps``, ``train_time_s``, ``s_per_step``, ``final_loss``,
         ``train_error`` and ``heldout_error`` (``median_deg``, ``mean_deg``, ``p90_deg``, ``frames``),
-        and ``budget_note`` for the thesis configs.
+        and ``budget_note`` for the thesis configs; ``points_per_object`` (:func:`points_per_object`).
     """
     console = Console(stderr=True)
     threads_before = torch.get_num_threads()
@@ -154,4 +192,6 @@ def run_benchmarks(quick: bool = False) -> dict:
                 results[name] = entry
                 console.print(f"  {name}: {entry}")
     torch.set_num_threads(threads_before)
+    results["points_per_object"] = points_per_object()
+    console.print(f"  points_per_object: {results['points_per_object']}")
     return results

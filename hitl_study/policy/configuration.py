@@ -211,8 +211,10 @@ class PolicyConfig:
         label is the orientation the arm already shows, and a policy can learn to copy it, which
         leaves the shared control law nothing to do (docs/policy.md, "Label lead").
     camera_size : (int, int) or None
-        Width and height of the camera the policy observes (the study camera's view, this
-        resolution); None: the scene's own camera. Recording uses the same size.
+        Width and height of the camera the policy observes (the study camera's view at this
+        resolution; 320x240 by default, where every stage-1 task object shows >= 100 points);
+        None: the scene's own camera. The demonstrations must be recorded at the same size
+        (checked when training).
     """
 
     method: ClassVar[str] = ""
@@ -230,7 +232,7 @@ class PolicyConfig:
     seed: int = 0
     fps_input_max: int | None = None
     label_lead_s: float = 0.75
-    camera_size: tuple[int, int] | None = None
+    camera_size: tuple[int, int] | None = (320, 240)
 
     def __post_init__(self) -> None:
         _dims((self.n_points,), "n_points")
@@ -301,7 +303,6 @@ class HitlDConfig(PolicyConfig):
     crop_max: tuple[float, float, float] = (1.1, 0.7, 0.8)
     self_filter: bool = True
     euler_reference: tuple[float, float, float, float] | None = None
-    camera_size: tuple[int, int] | None = (320, 240)
 
     def __post_init__(self) -> None:
         super().__post_init__()

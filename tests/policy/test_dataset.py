@@ -1,5 +1,7 @@
 """The demonstration format, subsampling, and step -> observation/action conversion."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -175,3 +177,48 @@ def test_synthetic_demonstrations_are_seeded_and_convert(tmp_path):
            K.CENTROIDS: {p: c[0] for p, c in step[K.CENTROIDS].items()}}
     with pytest.raises(UserInputError, match="point_labels"):
         step_observation(hgd, one, demos)
+
+
+def test_label_lead_is_the_orientation_that_far_ahead(one_demo):
+    from hitl_study.policy.modeling import action_to_matrix
+    from hitl_study.policy.rotations import geodesic_angle_deg, quaternion_to_matrix
+
+    from .conftest import tiny_config
+
+    demos = load_demonstrations(one_demo)  # 64 steps at 30 Hz (time_s)
+    quats = np.asarray(demos.array(K.EE_QUATERNION)[:])
+    config = tiny_config("hitl_d", label_lead_s=0.5)  # 15 steps ahead
+    data = build_training_set(config, demos, show_progress=False)
+    ahead = quaternion_to_matrix(quats[np.minimum(data["index"] + 15, 63)])
+    assert geodesic_angle_deg(action_to_matrix(config, data[K.ACTION]), ahead).max() < 1e-3
+    own = build_training_set(tiny_config("hitl_d"), demos, show_progress=False)
+    assert geodesic_angle_deg(action_to_matrix(config, own[K.ACTION]), ahead).max() > 1.0
+    no_times = tmp_copy_without_time(one_demo)
+    with pytest.raises(UserInputError, match="time_s"):
+        build_training_set(config, load_demonstrations(no_times), show_progress=False)
+
+
+def tmp_copy_without_time(path):
+    """A copy of a dataset without ``data/time_s`` (as recorded before the lead existed)."""
+    import shutil
+    import tempfile
+
+    copy = Path(tempfile.mkdtemp()) / "no_time.zarr"
+    shutil.copytree(path, copy)
+    shutil.rmtree(copy / "data" / "time_s")
+    return copy
+
+
+def test_a_lead_of_one_over_the_gain_tracks_a_demonstration_best(tmp_path):
+    """The law is a first-order lag of 1/K = 0.7 s: fed the orientation 0.7 s ahead it keeps up."""
+    import math
+
+    from hitl_study.policy.evaluation import lead_tracking_error
+
+    path = make_synthetic_demonstrations(tmp_path / "slow.zarr", n_episodes=1, steps_per_episode=300,
+                                         points_per_step=50, seed=3)  # a 10 s turn
+    figures = lead_tracking_error(load_demonstrations(path), [0], [0.0, 0.35, 0.7, 1.0, 2.0], gain=1.43,
+                                  dead_band_rad=math.radians(0.5), caps=(0.5, 0.3, 0.5))
+    medians = {lead: f["median_deg"] for lead, f in figures.items()}
+    assert min(medians, key=medians.get) == "0.7"
+    assert medians["0.7"] < 1.0 < 5.0 < medians["0"]  # measured 0.52 vs 5.89 deg

@@ -61,6 +61,10 @@ def test_loss_decreases_and_curve_is_saved(trained_d):
 def test_checkpoint_carries_config_normaliser_provenance_and_reloads_identically(trained_d, one_demo, tmp_path):
     data = load_checkpoint(trained_d.checkpoint)
     assert data["config"]["method"] == "hitl_d" and data["config"]["training"]["steps"] == 200
+    # the label lead and the fitted Euler reference travel with the checkpoint
+    assert data["config"]["label_lead_s"] == 0.0
+    assert len(data["config"]["euler_reference"]) == 4
+    assert load_policy(trained_d.checkpoint).config.euler_reference == tuple(data["config"]["euler_reference"])
     assert "action_normalizer.scale" in data["model"] and "state_normalizer.offset" in data["model"]
     prov = data["provenance"]
     assert prov["demos_sha256"] == load_demonstrations(one_demo).content_hash()
