@@ -29,12 +29,14 @@ from hitl_study.control.policy_shared import (
     PolicySharedConfig,
     PolicySharedController,
 )
+from hitl_study.control.oracle import HitlOracleConfig, HitlOracleController, PlanOrientation
 from hitl_study.control.six_dof import SixDofConfig, SixDofController
 from hitl_study.control.sources import FixedOrientation, HoldOrientation, OrientationSource
 
 __all__ = [
     "ANGULAR_CAP", "DOFS", "LINEAR_CAP", "CartesianConfig", "CartesianController", "Controller",
     "ControllerConfig", "FixedOrientation", "HitlDController", "HitlHgdController",
+    "HitlOracleConfig", "HitlOracleController", "PlanOrientation",
     "PolicySharedConfig", "PolicySharedController", "HoldOrientation", "OrientationSource",
     "PointAndGoConfig", "PointAndGoController", "SharedOrientationConfig",
     "SharedOrientationController", "SixDofConfig", "SixDofController", "describe_controllers",

@@ -12,7 +12,7 @@ import math
 import types
 import typing
 from abc import ABC, abstractmethod
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
@@ -274,6 +274,19 @@ class Controller(ABC):
 
     def close(self) -> None:
         """Release resources (background threads); the base has none."""
+
+    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
+        """Hook for controllers that read the simulated scene; the base reads nothing.
+
+        Parameters
+        ----------
+        scene : TaskScene
+            The scene the block runs in (a camera policy observes it, the plan oracle reads its
+            task plan).
+        operator_phase : callable, optional
+            ``() -> Phase or None``: the plan phase the operator is working on, when the operator
+            is simulated and can say (a person at a device cannot).
+        """
 
     @abstractmethod
     def command(self, device: DeviceState, state: RobotState) -> TwistCommand:

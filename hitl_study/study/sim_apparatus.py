@@ -39,6 +39,8 @@ class InputSource(Protocol):
 
     def take_events(self) -> list[tuple[str, dict]]: ...
 
+    def current_phase(self) -> Phase | None: ...
+
 
 class DeviceInput:
     """A person's device as an input source (the plan is shown by the scene, not used here).
@@ -80,6 +82,10 @@ class DeviceInput:
     def take_events(self) -> list[tuple[str, dict]]:
         return []
 
+    def current_phase(self) -> Phase | None:
+        """A person does not say which step of the plan they are on."""
+        return None
+
     def close(self) -> None:
         if self.device is not None:
             self.device.stop()
@@ -113,8 +119,9 @@ class SimApparatus:
     Notes
     -----
     One scene per task is built on first use and kept for the session. The controller is built
-    from the method's ``controller`` and ``params`` at :meth:`begin_block`; a controller with a
-    ``bind_scene(scene)`` method gets the scene (a policy that needs the camera). Mode switches
+    from the method's ``controller`` and ``params`` at :meth:`begin_block` and bound to the scene
+    and to the input's current plan phase (:meth:`Controller.bind_scene`: a policy that needs the
+    camera, the plan oracle). Mode switches
     are counted across resets within a trial (the controller is reset with the robot).
     """
 
@@ -148,8 +155,7 @@ class SimApparatus:
         if self.controller is not None:
             self.controller.close()
         self.controller = make_controller(method.controller, **method.params)
-        if hasattr(self.controller, "bind_scene"):
-            self.controller.bind_scene(self.scene)
+        self.controller.bind_scene(self.scene, operator_phase=self.source.current_phase)
         if isinstance(self.source, DeviceInput):
             self.source.attach(self.scene)
         self.source.begin_block(self.controller)

@@ -1,0 +1,110 @@
+"""The assistance ceiling: shared control whose orientation source is the task plan itself.
+
+``hitl_oracle`` is HITL-D's controller (the same shared law, caps and single mode) with a perfect
+policy: each tick it proposes the plan's target orientation for the phase the operator is working
+on. It exists only in simulation, where the plan is known, and it is not a method: it measures how
+well a participant could do with shared control if the policy were exact, apart from how accurate
+a trained policy is (docs/control.md, "The assistance ceiling").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hitl_study.control.base import param
+from hitl_study.control.shared import SharedOrientationConfig, SharedOrientationController
+from hitl_study.errors import UserInputError
+from hitl_study.registry import CONTROLLERS
+from hitl_study.sim.state import RobotState
+
+
+class PlanOrientation:
+    """Orientation source: the target orientation of the operator's current plan phase.
+
+    The phase comes from ``operator_phase`` (a simulated participant says which phase it is on).
+    Without it (a person at a device) the source follows the plan itself: it starts at the plan's
+    first phase and moves to the next once the hand is within that phase's position tolerance.
+    A phase with no orientation target (lifting the hand clear) holds the last target; a
+    symmetric grasp is proposed at the equivalent yaw nearest the hand
+    (:meth:`~hitl_study.sim.tasks.base.Phase.nearest_target`). ``bias`` (base frame, applied on
+    the left) turns every proposal by a fixed error: a policy exactly that wrong.
+    """
+
+    def __init__(self, bias: Rotation | None = None) -> None:
+        self.scene: Any = None
+        self.operator_phase: Callable[[], Any] | None = None
+        self.bias = bias if bias is not None else Rotation.identity()
+        self.reset()
+
+    def bind(self, scene: Any, operator_phase: Callable[[], Any] | None) -> None:
+        self.scene, self.operator_phase = scene, operator_phase
+        self.reset()
+
+    def reset(self) -> None:
+        self._held: np.ndarray | None = None
+        self._key: tuple[str, str] | None = None
+
+    def _followed_phase(self, state: RobotState) -> Any:
+        """The phase of the plan the hand is on, judged by position alone."""
+        plan = self.scene.plan()
+        keys = [(ph.name, ph.object) for ph in plan]
+        if not plan:
+            return None
+        if self._key not in keys:
+            self._key = keys[0]
+        i = keys.index(self._key)
+        phase = plan[i]
+        error = np.linalg.norm(np.asarray(phase.target_position) - np.asarray(state.ee_position))
+        if error < phase.position_tolerance_m and i + 1 < len(plan):
+            self._key, phase = keys[i + 1], plan[i + 1]
+        return phase
+
+    def target(self, observation: RobotState) -> np.ndarray | None:
+        if self.scene is None:
+            return None  # not bound to a scene yet: no proposal
+        phase = (self.operator_phase() if self.operator_phase is not None
+                 else self._followed_phase(observation))
+        if phase is not None:
+            nearest = phase.nearest_target(Rotation.from_quat(observation.ee_quaternion))
+            if nearest is not None:
+                self._held = (self.bias * nearest).as_matrix()
+        return self._held
+
+
+@dataclass(frozen=True)
+class HitlOracleConfig(SharedOrientationConfig):
+    """Settings of :class:`HitlOracleController`: the shared law's (its source is the plan)."""
+
+    bias_deg: tuple[float, float, float] = param(
+        (0.0, 0.0, 0.0), "fixed error of every proposal: rotation vector in the base frame, deg "
+        "((0, 0, 6): 6 deg off about the vertical)")
+
+    def validate(self) -> None:
+        super().validate()
+        if self.source != "hold" or self.target_quaternion is not None:
+            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
+                                 "the task plan is the orientation source")
+
+
+@CONTROLLERS.register("hitl_oracle")
+class HitlOracleController(SharedOrientationController):
+    """HITL-D's shared control with the task plan as a perfect policy (simulation only, a ceiling)."""
+
+    config_class = HitlOracleConfig
+    description = ("Assistance ceiling (simulation only): HITL-D's law, orientation from the task "
+                   "plan's phase")
+
+    def __init__(self, config: HitlOracleConfig | None = None) -> None:
+        config = config if config is not None else HitlOracleConfig()
+        self.plan_source = PlanOrientation(Rotation.from_rotvec(np.radians(config.bias_deg)))
+        super().__init__(config, source=self.plan_source)
+
+    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
+        """Read ``scene``'s task plan and, when given, the operator's current phase."""
+        self.plan_source.bind(scene, operator_phase)
+        self.reset()
