@@ -130,7 +130,9 @@ class ScriptedDemonstrator:
         self.operator = SimulatedParticipant(draw_participant(seed, expert=True), seed=seed,
                                              control_hz=control_hz, device_axes=PAD_AXES,
                                              # one grasp per layout: the policy learns one mode
-                                             symmetric_grasps=False)
+                                             symmetric_grasps=False,
+                                             # aims for the plan's tolerance: clean labels
+                                             judge_by_capture=False)
         self.operator.begin_block(self.controller)
 
     def pad_state(self, logical: DeviceState) -> DeviceState:

@@ -75,19 +75,21 @@ def phase_errors(phase: Phase, state: RobotState,
                  symmetric: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Position error (base frame, m) and orientation error (tool frame rotation vector, rad).
 
+    The position error is the phase's ``anchor`` point's when it has one (the tip of a carried
+    shaft): a person puts the object where it goes, not the wrist.
+
     With ``symmetric`` and a phase that has a ``yaw_period``, the orientation error is to the
     nearest of the equally good targets (the target turned about the vertical by multiples of the
     period): a person grasps a cube by whichever faces are nearest to how the hand is turned.
     """
     e_p = np.asarray(phase.target_position, dtype=float) - np.asarray(state.ee_position)
-    if phase.target_quaternion is None:
-        return e_p, np.zeros(3)
     current = Rotation.from_quat(state.ee_quaternion)
-    target = Rotation.from_quat(phase.target_quaternion)
-    if symmetric and phase.yaw_period:
-        turns = np.arange(int(round(2 * np.pi / phase.yaw_period))) * phase.yaw_period
-        errors = [(current.inv() * Rotation.from_euler("z", a) * target).as_rotvec() for a in turns]
-        return e_p, min(errors, key=np.linalg.norm)
+    target = phase.nearest_target(current) if symmetric else (
+        None if phase.target_quaternion is None else Rotation.from_quat(phase.target_quaternion))
+    if target is None:
+        return e_p, np.zeros(3)
+    if phase.anchor is not None:  # where the watched point should be, less where it is
+        e_p = e_p + target.apply(phase.anchor) - current.apply(phase.anchor)
     return e_p, (current.inv() * target).as_rotvec()
 
 
@@ -108,6 +110,11 @@ class SimulatedParticipant:
     symmetric_grasps : bool
         Take a symmetric grasp by the equivalent orientation nearest to the hand's (see
         :func:`phase_errors`); False keeps the plan's own choice every time.
+    judge_by_capture : bool
+        Judge an orientation good enough by what the task's physics accepts
+        (:attr:`~hitl_study.sim.tasks.base.Phase.accepted_deg`: will it go in?), the same rule for
+        every method; False aims for the plan's tolerance (the demonstrator, whose
+        demonstrations teach a policy the plan's orientations).
 
     Attributes
     ----------
@@ -131,9 +138,11 @@ class SimulatedParticipant:
     """
 
     def __init__(self, params: ParticipantParams, seed: int = 0, control_hz: float = 30.0,
-                 device_axes: tuple[str, ...] = JOYSTICK_AXES, symmetric_grasps: bool = True) -> None:
+                 device_axes: tuple[str, ...] = JOYSTICK_AXES, symmetric_grasps: bool = True,
+                 judge_by_capture: bool = True) -> None:
         self.params = params
         self.symmetric_grasps = symmetric_grasps
+        self.judge_by_capture = judge_by_capture
         self.seed = int(seed)
         self.dt = 1.0 / control_hz
         self.device_axes = tuple(device_axes)
@@ -189,6 +198,10 @@ class SimulatedParticipant:
         """Events since the last call."""
         events, self.events = self.events, []
         return events
+
+    def current_phase(self) -> Phase | None:
+        """The plan phase being worked on (a lift of the hand between phases included), if any."""
+        return self._retreat if self._retreat is not None else self._target
 
     # ------------------------------------------------------------------ perception
     def _perceive(self, state: RobotState, plan: list[Phase]) -> tuple[RobotState, list[Phase]]:
@@ -349,7 +362,8 @@ class SimulatedParticipant:
             return self._operate_gripper(state, plan, phase)
         e_p, e_r = self._noisy(*phase_errors(phase, state, self.symmetric_grasps))
         tol_p = phase.position_tolerance_m
-        tol_r = np.radians(phase.orientation_tolerance_deg)
+        tol_r = np.radians(phase.accepted_deg if self.judge_by_capture else
+                           phase.orientation_tolerance_deg)
         errors = np.array([np.linalg.norm(e_p) / tol_p, np.linalg.norm(e_r) / tol_r if
                            phase.target_quaternion is not None else 0.0])
         error = float(errors.max())

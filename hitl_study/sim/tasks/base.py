@@ -47,6 +47,15 @@ class Phase:
         The target orientation turned about the base's vertical axis by any multiple of this (rad)
         is as good (a symmetric grasp: a cube's four face pairs, a handle from either side); None:
         only the target itself.
+    capture_deg : float or None
+        The largest orientation error the task's physics accepts in this phase (a shaft's lean
+        that still enters a bore, a cross's yaw that still passes its hole's clearance): what a
+        person judges "good enough" by. None: ``orientation_tolerance_deg``, the plan's aim.
+    anchor : ndarray, shape (3,), or None
+        The point a person watches while carrying an object (the shaft's tip, the cross's
+        centre), in the tool frame relative to the tool centre point. The position error is that
+        point's: the point where it would be at the target orientation less where it is now.
+        None: the tool centre point.
     """
 
     name: str
@@ -57,6 +66,36 @@ class Phase:
     position_tolerance_m: float = 0.01
     orientation_tolerance_deg: float = 5.0
     yaw_period: float | None = None
+    capture_deg: float | None = None
+    anchor: np.ndarray | None = None
+
+    @property
+    def accepted_deg(self) -> float:
+        """The orientation error judged good enough: ``capture_deg``, else the tolerance."""
+        return self.orientation_tolerance_deg if self.capture_deg is None else self.capture_deg
+
+    def nearest_target(self, current: Rotation) -> Rotation | None:
+        """The phase's target orientation, or its yaw-symmetric equivalent nearest ``current``.
+
+        Parameters
+        ----------
+        current : scipy Rotation
+            The tool's orientation now (base frame).
+
+        Returns
+        -------
+        scipy Rotation or None
+            None when any orientation will do; with ``yaw_period`` the target turned about the
+            base's vertical axis by the multiple of the period that is nearest ``current``.
+        """
+        if self.target_quaternion is None:
+            return None
+        target = Rotation.from_quat(self.target_quaternion)
+        if not self.yaw_period:
+            return target
+        turns = np.arange(int(round(2 * np.pi / self.yaw_period))) * self.yaw_period
+        options = [Rotation.from_euler("z", a) * target for a in turns]
+        return min(options, key=lambda r: (current.inv() * r).magnitude())
 
     def __post_init__(self) -> None:
         if self.name not in PHASE_NAMES:

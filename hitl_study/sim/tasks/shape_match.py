@@ -21,6 +21,9 @@ BOX_MASS = 1.2
 GRASP_OFFSET = 0.0325  # along the local x arm: the 2 cm wide fingers clear the crossing arm by 7.5 mm
 GRASP_HEIGHT = 0.012  # TCP above the cross centre: the fingertips stay above the lid when inserting
 HOVER = 0.08
+# Centred over the hole, the cross passes it turned by at most this much: an arm's end swings
+# sideways by half its length times the sine, against the clearance (our geometry).
+YAW_CAPTURE_DEG = float(np.degrees(np.arcsin(CLEARANCE / (ARM_LENGTH / 2))))
 
 
 def yaw_error_deg(yaw_a: float, yaw_b: float, period: float = np.pi / 2) -> float:
@@ -137,12 +140,15 @@ class ShapeMatch(Task):
         inserted = tcp_for(top[2])
         q = tool_target.as_quat()
         tol = self.orientation_tolerance_deg / 2
+        # a person lines up the cross itself (its centre, tool frame) within what the hole admits
+        held = {"capture_deg": min(YAW_CAPTURE_DEG, self.orientation_tolerance_deg),
+                "anchor": rel_pos}
         phases += [
             Phase("lift", "cross", lift_pos, tool_rot.as_quat(), None, 0.02, 10.0),
             Phase("transport", "cross", above, tool_rot.as_quat(), None, 0.01, 10.0),
             # lined up over the hole within the clearance, then straight down
-            Phase("orient", "cross", above, q, None, 2 * CLEARANCE, tol),
-            Phase("insert", "cross", inserted, q, None, CLEARANCE, tol),
-            Phase("release", "cross", inserted, q, "open", 0.01, tol),
+            Phase("orient", "cross", above, q, None, 2 * CLEARANCE, tol, **held),
+            Phase("insert", "cross", inserted, q, None, CLEARANCE, tol, **held),
+            Phase("release", "cross", inserted, q, "open", 0.01, tol, **held),
         ]
         return phases
