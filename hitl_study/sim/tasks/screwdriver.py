@@ -20,11 +20,28 @@ TUBE_MASS = 0.35
 HANDLE_UP_DEG = 35.0  # largest lean of the screwdriver still counted as "handle up"
 HOVER = 0.08
 HANDLE_SPREAD_DEG = 80.0
+# With its tip over the bore's centre the shaft goes in at any lean below this: the shaft's length
+# leaning across the bore's radius less its own (our geometry; success allows 35 deg once in).
+LEAN_CAPTURE_DEG = float(np.degrees(np.arctan((TUBE_INNER - SHAFT_RADIUS) / SHAFT_LENGTH)))
 
 
 def _tool_for_object(obj_rot: Rotation, rel: Rotation) -> Rotation:
     # object = tool * rel  =>  tool = object * rel^-1
     return obj_rot * rel.inv()
+
+
+def _facing_away(tool: Rotation, at: np.ndarray) -> Rotation:
+    """``tool`` turned about the vertical so the gripper points away from the robot's base at ``at``.
+
+    Held handle up, the screwdriver may turn freely about its own (vertical) axis; pointing the
+    gripper radially outwards keeps the Gen3's wrist joints well inside their limits there (the
+    heading the grasp happened to leave put the sixth joint within a few degrees of its limit).
+    """
+    approach = tool.apply([0.0, 0.0, 1.0])
+    if np.hypot(approach[0], approach[1]) < 1e-6:
+        return tool
+    turn = np.arctan2(at[1], at[0]) - np.arctan2(approach[1], approach[0])
+    return Rotation.from_euler("z", turn) * tool
 
 
 @TASKS.register("screwdriver")
@@ -111,8 +128,8 @@ class Screwdriver(Task):
         rel_pos = tool_rot.inv().apply(pos - tcp)
         z_obj = obj_rot.apply([0.0, 0.0, 1.0])
         upright = Rotation.align_vectors([[0.0, 0.0, 1.0]], [z_obj])[0] * obj_rot
-        tool_up = _tool_for_object(upright, rel_rot)
         tube, _ = self.pose("cylinder")
+        tool_up = _facing_away(_tool_for_object(upright, rel_rot), tube)
 
         def tcp_for_tip(tip_z: float) -> np.ndarray:
             obj_pos = np.array([tube[0], tube[1], tip_z + SHAFT_LENGTH])
@@ -121,11 +138,15 @@ class Screwdriver(Task):
         above = tcp_for_tip(tube[2] + TUBE_HEIGHT + 0.04)
         inserted = tcp_for_tip(tube[2] + 0.03)
         q_up = tool_up.as_quat()
+        # a person carries the screwdriver by its tip (tool frame, from the tool centre point)
+        carried = {"capture_deg": LEAN_CAPTURE_DEG,
+                   "anchor": rel_pos + rel_rot.apply([0.0, 0.0, -SHAFT_LENGTH])}
         phases += [
             Phase("lift", "screwdriver", lift_pos, tool_rot.as_quat(), None, 0.02, 15.0),
-            Phase("orient", "screwdriver", lift_pos, q_up, None, 0.03, 8.0),
-            Phase("transport", "screwdriver", above, q_up, None, 0.01, 8.0),
-            Phase("insert", "screwdriver", inserted, q_up, None, 0.01, 10.0),
-            Phase("release", "screwdriver", inserted, q_up, "open", 0.02, 15.0),
+            Phase("orient", "screwdriver", lift_pos, q_up, None, 0.03, 8.0, **carried),
+            Phase("transport", "screwdriver", above, q_up, None, 0.01, 8.0, **carried),
+            Phase("insert", "screwdriver", inserted, q_up, None, 0.01, 10.0, **carried),
+            Phase("release", "screwdriver", inserted, q_up, "open", 0.02, 15.0,
+                  capture_deg=max(15.0, LEAN_CAPTURE_DEG), anchor=carried["anchor"]),
         ]
         return phases
