@@ -237,3 +237,41 @@ def test_down_at_the_depth_and_held_by_the_hole_it_counts_as_seated_and_lets_go(
     seated = next(k for k, entry in enumerate(log) if "seated" in entry[4])
     assert any(entry[2].button("gripper_open") for entry in log[seated:])  # then it let go
     assert "jammed" not in events[: events.index("seated")]
+
+
+def _orient_with_fixed_source(offset_deg, judge_by_capture, seconds=8.0):
+    """An ``orient`` phase whose orientation a fixed source holds ``offset_deg`` off the plan's."""
+    held = Rotation.from_euler("z", np.radians(offset_deg)) * DOWN
+    controller = make_controller("shared_orientation", source="fixed",
+                                 target_quaternion=tuple(held.as_quat()))
+    participant = SimulatedParticipant(draw_participant(3), seed=3, control_hz=HZ,
+                                       judge_by_capture=judge_by_capture)
+    participant.begin_block(controller)
+    start = np.array([0.5, 0.0, 0.2])
+    plan = [Phase("orient", "cross", start + [0.02, 0.0, 0.0], DOWN.as_quat(), None, 0.006, 1.0,
+                  capture_deg=6.0)]
+    log = _drive_ideal_arm(participant, controller, plan, start, held, seconds)
+    return [kind for entry in log for kind in entry[4]]
+
+
+def test_an_orientation_the_physics_accepts_is_good_enough():
+    """3 deg off against a 1 deg plan tolerance and a 6 deg capture range: done by the physics."""
+    assert "phase_done" in _orient_with_fixed_source(3.0, judge_by_capture=True)
+    # the plan's tolerance would have it wait for a turn nobody makes
+    assert "phase_done" not in _orient_with_fixed_source(3.0, judge_by_capture=False)
+    # and beyond what the hole admits it is not good enough either
+    assert "phase_done" not in _orient_with_fixed_source(10.0, judge_by_capture=True)
+
+
+def test_a_carried_object_is_placed_by_its_watched_point():
+    """With an anchor, the position error is the watched point's (the tool turned 10 deg)."""
+    from hitl_study.operators.participant import phase_errors
+
+    tip = np.array([0.0, 0.0, 0.15])  # 15 cm out along the tool z axis
+    hand = Rotation.from_euler("x", np.radians(10.0)) * DOWN
+    target = np.array([0.5, 0.0, 0.2])
+    phase = Phase("transport", "screwdriver", target, DOWN.as_quat(), None, 0.01, 8.0, anchor=tip)
+    e_p, _ = phase_errors(phase, _state(target, hand))
+    expected = DOWN.apply(tip) - hand.apply(tip)  # the tip is off although the wrist is there
+    np.testing.assert_allclose(e_p, expected, atol=1e-12)
+    assert np.linalg.norm(e_p) == pytest.approx(2 * 0.15 * np.sin(np.radians(5.0)), rel=1e-9)
