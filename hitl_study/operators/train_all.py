@@ -35,6 +35,13 @@ HELD_OUT_LAYOUT = 1
 # the scripted demonstrator does not always finish unstack; more tries cost ~10 s each
 ATTEMPTS_PER_EPISODE = 2
 SUMMARY_FILE = "summary.json"
+# ~0.22 s per fast HITL-D step at batch 32 on one thread here: 700 steps (the cosine schedule's
+# length) fit the 170 s budget, and three tasks with recording fit 15 minutes
+DEFAULT_STEPS = 700
+# stored frames per episode for both methods (the thesis subsampled HGD demonstrations to 1024):
+# 1024 renders per episode would make recording alone take ~12 minutes for the three tasks here
+TRAIN_ALL_FRAMES = 256
+DEFAULT_BUDGET_S = 170.0
 HELD_OUT_NAMES = ("study_layout_other_draw", "other_layout")
 
 
@@ -52,8 +59,9 @@ def held_out_figures(checkpoint: Path, demos_path: Path, episodes: list[int]) ->
     Returns
     -------
     dict
-        Per held-out name :func:`~hitl_study.policy.evaluation.error_figures`; ``seam_split``
-        (both episodes); ``policy_seam_distance_min_deg``; and, for HITL-D, ``points_per_object``.
+        Per held-out name :func:`~hitl_study.policy.evaluation.error_figures` with its
+        ``seam_split``; ``policy_seam_distance_min_deg`` (both episodes' targets in the policy's
+        convention); and, for HITL-D, ``points_per_object`` (the study-layout episode).
     """
     from hitl_study.policy.checkpoint import load_policy
     from hitl_study.policy.dataset import load_demonstrations
@@ -68,15 +76,12 @@ def held_out_figures(checkpoint: Path, demos_path: Path, episodes: list[int]) ->
     policy = load_policy(checkpoint)
     demos = load_demonstrations(demos_path)
     out: dict = {}
-    errs, targets = [], []
+    targets = []
     for name, episode in zip(HELD_OUT_NAMES, episodes):
         err, tgt = frame_errors(policy, demos, [episode])
-        out[name] = error_figures(err)
-        errs.append(err)
+        out[name] = {**error_figures(err), "seam_split": seam_split(err, tgt)}
         targets.append(tgt)
-    err, tgt = np.concatenate(errs), np.concatenate(targets)
-    out["seam_split"] = seam_split(err, tgt)
-    out["policy_seam_distance_min_deg"] = policy_seam_distance_deg(policy.config, tgt)
+    out["policy_seam_distance_min_deg"] = policy_seam_distance_deg(policy.config, np.concatenate(targets))
     if policy.config.euler_action:
         out["points_per_object"] = points_per_prompt(policy.config, demos, episodes[:1])
     return out
@@ -109,7 +114,7 @@ def train_one(method: str, task: str, out: Path, *, episodes: int, extra_layouts
         config = dataclasses.replace(config, **overrides)
     camera = RECORD_CAMERA if config.camera_size is None else dataclasses.replace(
         RECORD_CAMERA, width=config.camera_size[0], height=config.camera_size[1])
-    n_frames = frames or DEFAULT_FRAMES[method]
+    n_frames = frames or TRAIN_ALL_FRAMES
     layouts = [STUDY_LAYOUT] * episodes + list(extra_layouts)
     demos = out / "demos" / f"{name}.zarr"
     rec, record_s = _record(task, demos, layouts, seed, n_frames, camera, show_progress)
@@ -146,8 +151,8 @@ def train_one(method: str, task: str, out: Path, *, episodes: int, extra_layouts
 
 def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl_d",),
               tasks: tuple[str, ...] = STAGE1_TASKS, episodes: int = 3, extra_layouts: tuple[int, ...] = (),
-              held_out: bool = True, steps: int = 1200, time_budget_s: float | None = 200.0,
-              frames: int | None = None, seed: int = 0, force: bool = False, threads: int = 2,
+              held_out: bool = True, steps: int = DEFAULT_STEPS, time_budget_s: float | None = DEFAULT_BUDGET_S,
+              frames: int | None = None, seed: int = 0, force: bool = False, threads: int = 1,
               overrides: dict | None = None, show_progress: bool = True,
               log: Callable[[str], None] = print) -> dict:
     """Record demonstrations and train one fast policy per (method, task).
@@ -172,13 +177,14 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
     time_budget_s : float, optional
         Wall-clock cap of each training run (stops early and checkpoints).
     frames : int, optional
-        Stored frames per episode (default 256 HITL-D, 1024 HGD).
+        Stored frames per episode (default 256 for both methods, :data:`TRAIN_ALL_FRAMES`).
     seed : int
         First demonstrator seed; also the training seed.
     force : bool
         Retrain (and re-record) policies that exist.
     threads : int
-        torch threads for training.
+        torch threads for training. One: on 2 cores shared with running simulations a fast
+        HITL-D step took 0.22 s with one thread and 1.97 s with two (docs/policy.md).
     overrides : dict, optional
         ``dataclasses.replace`` keyword arguments on the fast preset (tests use tiny sizes).
     show_progress : bool
