@@ -192,19 +192,21 @@ def test_arm_pressing_on_an_object_is_stuck():
         assert scene.status().required_reset == "stuck"
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_the_screwdriver_goes_in_with_the_gripper_pointing_away_from_the_base(seed):
-    """Handle up, the tool's approach axis is horizontal and radial at the tube (wrist mid-range)."""
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4, 5])
+def test_the_upright_screwdriver_points_the_gripper_within_60_deg_of_away_from_the_base(seed):
+    """Handle up, the approach axis is horizontal and within 60 deg of radial at the tube; a
+    heading already inside that is the one the grasp left (no extra turn)."""
     with TaskScene("screwdriver", seed=seed) as s:
         transport = next(ph for ph in s.plan() if ph.name == "transport")
         approach = Rotation.from_quat(transport.target_quaternion).apply([0.0, 0.0, 1.0])
         tube = s.task.pose("cylinder")[0]
-        radial = np.arctan2(tube[1], tube[0])
         assert abs(approach[2]) < 0.05
-        heading = np.arctan2(approach[1], approach[0])
-        assert abs(np.degrees(np.angle(np.exp(1j * (heading - radial))))) < 1.0
-        # a person carries it by the tip, which the capture range lets lean up to ~16 deg
-        assert transport.capture_deg == pytest.approx(sd.LEAN_CAPTURE_DEG)
-        tip = transport.target_position + Rotation.from_quat(transport.target_quaternion).apply(
-            transport.anchor)
-        np.testing.assert_allclose(tip[:2], tube[:2], atol=1e-9)
+        off = np.degrees(np.angle(np.exp(1j * (np.arctan2(approach[1], approach[0])
+                                               - np.arctan2(tube[1], tube[0])))))
+        assert abs(off) <= sd.MAX_OFF_RADIAL_DEG + 1e-6
+        # the heading the grasp leaves: handle up, the tool's approach axis is the handle's heading
+        handle = s.task.axis()
+        natural = np.degrees(np.angle(np.exp(1j * (np.arctan2(handle[1], handle[0])
+                                                   - np.arctan2(tube[1], tube[0])))))
+        expected = float(np.clip(natural, -sd.MAX_OFF_RADIAL_DEG, sd.MAX_OFF_RADIAL_DEG))
+        assert off == pytest.approx(expected, abs=1.0)

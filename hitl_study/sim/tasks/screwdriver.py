@@ -20,9 +20,7 @@ TUBE_MASS = 0.35
 HANDLE_UP_DEG = 35.0  # largest lean of the screwdriver still counted as "handle up"
 HOVER = 0.08
 HANDLE_SPREAD_DEG = 80.0
-# With its tip over the bore's centre the shaft goes in at any lean below this: the shaft's length
-# leaning across the bore's radius less its own (our geometry; success allows 35 deg once in).
-LEAN_CAPTURE_DEG = float(np.degrees(np.arctan((TUBE_INNER - SHAFT_RADIUS) / SHAFT_LENGTH)))
+MAX_OFF_RADIAL_DEG = 60.0  # the upright gripper's heading, from radially outwards at the tube
 
 
 def _tool_for_object(obj_rot: Rotation, rel: Rotation) -> Rotation:
@@ -31,17 +29,20 @@ def _tool_for_object(obj_rot: Rotation, rel: Rotation) -> Rotation:
 
 
 def _facing_away(tool: Rotation, at: np.ndarray) -> Rotation:
-    """``tool`` turned about the vertical so the gripper points away from the robot's base at ``at``.
+    """``tool`` turned about the vertical, if need be, so the gripper points away from the base.
 
-    Held handle up, the screwdriver may turn freely about its own (vertical) axis; pointing the
-    gripper radially outwards keeps the Gen3's wrist joints well inside their limits there (the
-    heading the grasp happened to leave put the sixth joint within a few degrees of its limit).
+    Held handle up, the screwdriver may turn freely about its own (vertical) axis. The heading the
+    grasp leaves can be up to ~110 deg off the radial direction at the tube, and there the Gen3's
+    sixth joint is within a few degrees of its limit (3 deg of orientation error stalled the
+    transport). The tool is turned just enough to point within ``MAX_OFF_RADIAL_DEG`` of radially
+    outwards: no turn at all for most layouts, the least extra turn for the others.
     """
     approach = tool.apply([0.0, 0.0, 1.0])
     if np.hypot(approach[0], approach[1]) < 1e-6:
         return tool
-    turn = np.arctan2(at[1], at[0]) - np.arctan2(approach[1], approach[0])
-    return Rotation.from_euler("z", turn) * tool
+    off = np.angle(np.exp(1j * (np.arctan2(approach[1], approach[0]) - np.arctan2(at[1], at[0]))))
+    limit = np.radians(MAX_OFF_RADIAL_DEG)
+    return Rotation.from_euler("z", np.clip(off, -limit, limit) - off) * tool
 
 
 @TASKS.register("screwdriver")
@@ -138,15 +139,14 @@ class Screwdriver(Task):
         above = tcp_for_tip(tube[2] + TUBE_HEIGHT + 0.04)
         inserted = tcp_for_tip(tube[2] + 0.03)
         q_up = tool_up.as_quat()
-        # a person carries the screwdriver by its tip (tool frame, from the tool centre point)
-        carried = {"capture_deg": LEAN_CAPTURE_DEG,
-                   "anchor": rel_pos + rel_rot.apply([0.0, 0.0, -SHAFT_LENGTH])}
+        # the tolerances are what the physics allows a hand-aimed shaft: centred within the
+        # descent's 1 cm, the tip 15 cm below the hand clears the bore's rim up to a lean of
+        # asin((29.5 - 10) / 150) = 7.5 deg, and up to 11 deg centred exactly (docs/simulation.md)
         phases += [
             Phase("lift", "screwdriver", lift_pos, tool_rot.as_quat(), None, 0.02, 15.0),
-            Phase("orient", "screwdriver", lift_pos, q_up, None, 0.03, 8.0, **carried),
-            Phase("transport", "screwdriver", above, q_up, None, 0.01, 8.0, **carried),
-            Phase("insert", "screwdriver", inserted, q_up, None, 0.01, 10.0, **carried),
-            Phase("release", "screwdriver", inserted, q_up, "open", 0.02, 15.0,
-                  capture_deg=max(15.0, LEAN_CAPTURE_DEG), anchor=carried["anchor"]),
+            Phase("orient", "screwdriver", lift_pos, q_up, None, 0.03, 8.0),
+            Phase("transport", "screwdriver", above, q_up, None, 0.01, 8.0),
+            Phase("insert", "screwdriver", inserted, q_up, None, 0.01, 10.0),
+            Phase("release", "screwdriver", inserted, q_up, "open", 0.02, 15.0),
         ]
         return phases
