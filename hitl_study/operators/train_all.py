@@ -197,7 +197,8 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
         The summary: ``"<method>_<task>"`` -> ``train_episodes`` / ``held_out_episodes`` (layout,
         demonstrator seed, ticks, success), ``frames``, ``steps``, ``record_s``, ``train_s``,
         ``eval_s``, ``policy_s``, ``final_loss``, ``held_out`` (:func:`held_out_figures` or None),
-        ``label_lead_s``, ``checkpoint``; plus ``total_s`` of this run. Written to
+        ``label_lead_s``, ``checkpoint``; plus ``total_s`` of this run and ``total_s_by_methods``
+        (``"hitl_d"`` -> the latest run's seconds, per ``--methods``). Written to
         ``<out>/summary.json`` (merged with earlier runs).
     """
     import torch
@@ -224,8 +225,10 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
                                       show_progress=show_progress, log=log)
             out.mkdir(parents=True, exist_ok=True)
             summary_path.write_text(json.dumps(summary, indent=2))
-    summary["total_s"] = round(time.perf_counter() - start, 1)
+    total = round(time.perf_counter() - start, 1)
+    summary["total_s"] = total
+    summary.setdefault("total_s_by_methods", {})[",".join(methods)] = total  # kept across runs
     out.mkdir(parents=True, exist_ok=True)
     summary_path.write_text(json.dumps(summary, indent=2))
-    log(f"train-all: {summary['total_s']} s in all; summary in {summary_path}")
+    log(f"train-all: {total} s in all; summary in {summary_path}")
     return summary
