@@ -12,7 +12,7 @@ holding the last finished target.
 
 References
 ----------
-REFERENCE sections 2-3; docs/policy.md.
+docs/policy.md; docs/control.md.
 """
 
 from __future__ import annotations

@@ -142,7 +142,7 @@ def hgd_downsample(points, n: int = 1024, voxel: float = 0.005, large: int = 20_
 
     Notes
     -----
-    REFERENCE section 3: voxel 5 mm, shrunk x0.9 until >= 15k voxels when > 20k points, then FPS.
+    The thesis (docs/policy.md): voxel 5 mm, shrunk x0.9 until >= 15k voxels when > 20k points, then FPS.
     The shrinking stops once the voxels are smaller than a micrometre (a degenerate cloud).
     """
     if not 0 < shrink < 1:

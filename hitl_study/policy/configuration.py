@@ -4,7 +4,7 @@ A policy is its config plus the modules built from it (:mod:`hitl_study.policy.m
 is the model's only constructor argument and travels inside every checkpoint. Two presets per method:
 
 ``thesis``
-    The sizes of the thesis (REFERENCE section 3): UNet down dims 512/1024/2048 with two residual
+    The sizes of the thesis (docs/policy.md): UNet down dims 512/1024/2048 with two residual
     blocks per level (~255 M parameters), the full encoders, batch 256.
 ``fast`` (the default)
     Same architecture and point counts, narrower: a UNet small enough that 10 DDIM steps plus the
@@ -118,7 +118,7 @@ class UNetConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class SchedulerConfig:
-    """diffusers ``DDIMScheduler`` settings (REFERENCE section 3)."""
+    """diffusers ``DDIMScheduler`` settings (docs/policy.md)."""
 
     num_train_timesteps: int = 100
     num_inference_steps: int = 10
@@ -140,7 +140,7 @@ class SchedulerConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class TrainingConfig:
-    """Optimiser, schedule, EMA and data settings (REFERENCE section 3).
+    """Optimiser, schedule, EMA and data settings (docs/policy.md).
 
     Attributes
     ----------

@@ -38,7 +38,7 @@ from hitl_study.policy.configuration import (
 
 
 def hitl_d_thesis() -> HitlDConfig:
-    """HITL-D at the thesis' sizes (REFERENCE section 3)."""
+    """HITL-D at the thesis' sizes (docs/policy.md)."""
     return HitlDConfig(
         preset="thesis",
         encoder=EncoderConfig(hidden_dims=(64, 128, 256, 512), out_dim=128, activate_last=False),
@@ -59,7 +59,7 @@ def hitl_d_fast() -> HitlDConfig:
 
 
 def hitl_hgd_thesis() -> HitlHgdConfig:
-    """HITL-HGD at the thesis' sizes (REFERENCE section 3)."""
+    """HITL-HGD at the thesis' sizes (docs/policy.md)."""
     return HitlHgdConfig(
         preset="thesis",
         encoder=EncoderConfig(hidden_dims=(64, 128, 256), out_dim=64, final_norm=False),
