@@ -197,8 +197,8 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
         The summary: ``"<method>_<task>"`` -> ``train_episodes`` / ``held_out_episodes`` (layout,
         demonstrator seed, ticks, success), ``frames``, ``steps``, ``record_s``, ``train_s``,
         ``eval_s``, ``policy_s``, ``final_loss``, ``held_out`` (:func:`held_out_figures` or None),
-        ``label_lead_s``, ``checkpoint``; plus ``total_s`` of this run and ``total_s_by_methods``
-        (``"hitl_d"`` -> the latest run's seconds, per ``--methods``). Written to
+        ``label_lead_s``, ``checkpoint``; plus ``total_s`` of this run and ``total_s_by_run``
+        (``"<methods>:<tasks>"`` -> the latest such run's seconds). Written to
         ``<out>/summary.json`` (merged with earlier runs).
     """
     import torch
@@ -227,7 +227,7 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
             summary_path.write_text(json.dumps(summary, indent=2))
     total = round(time.perf_counter() - start, 1)
     summary["total_s"] = total
-    summary.setdefault("total_s_by_methods", {})[",".join(methods)] = total  # kept across runs
+    summary.setdefault("total_s_by_run", {})[f"{','.join(methods)}:{','.join(tasks)}"] = total  # kept across runs
     out.mkdir(parents=True, exist_ok=True)
     summary_path.write_text(json.dumps(summary, indent=2))
     log(f"train-all: {total} s in all; summary in {summary_path}")
