@@ -17,8 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from hitl_study.control.base import param
-from hitl_study.control.shared import SharedOrientationConfig, SharedOrientationController
-from hitl_study.errors import UserInputError
+from hitl_study.control.shared import OwnSourceConfig, SharedOrientationController
 from hitl_study.registry import CONTROLLERS
 from hitl_study.sim.state import RobotState
 
@@ -77,18 +76,12 @@ class PlanOrientation:
 
 
 @dataclass(frozen=True)
-class HitlOracleConfig(SharedOrientationConfig):
+class HitlOracleConfig(OwnSourceConfig):
     """Settings of :class:`HitlOracleController`: the shared law's (its source is the plan)."""
 
     bias_deg: tuple[float, float, float] = param(
         (0.0, 0.0, 0.0), "fixed error of every proposal: rotation vector in the base frame, deg "
         "((0, 0, 6): 6 deg off about the vertical)")
-
-    def validate(self) -> None:
-        super().validate()
-        if self.source != "hold" or self.target_quaternion is not None:
-            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
-                                 "the task plan is the orientation source")
 
 
 @CONTROLLERS.register("hitl_oracle")

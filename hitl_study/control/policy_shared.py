@@ -35,7 +35,7 @@ from hitl_study.control.scene_observation import (
     prompt_key,
     prompt_masks,
 )
-from hitl_study.control.shared import SharedOrientationConfig, SharedOrientationController
+from hitl_study.control.shared import OwnSourceConfig, SharedOrientationController
 from hitl_study.control.sources import AsyncTargets
 from hitl_study.errors import UserInputError
 from hitl_study.policy.keys import ROBOT_PROMPT
@@ -44,19 +44,13 @@ from hitl_study.sim.state import RobotState
 
 
 @dataclass(frozen=True)
-class PolicySharedConfig(SharedOrientationConfig):
+class PolicySharedConfig(OwnSourceConfig):
     """Settings of the HITL-D / HITL-HGD controllers (the shared law's, plus the policy's)."""
 
     checkpoint: str = param("", "policy checkpoint; empty: <policy_dir>/<method>_<task>.pt")
     policy_dir: str = param("policies", "folder of the default checkpoints (relative: cwd, then repo)")
     policy_hz: float = param(10.0, "policy queries per second of simulated time", gt=0.0)
     threads: int = param(1, "torch threads for inference (1 is fastest at batch 1)", ge=1)
-
-    def validate(self) -> None:
-        super().validate()
-        if self.source != "hold" or self.target_quaternion is not None:
-            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
-                                 "the policy is the orientation source")
 
 
 def resolve_checkpoint(config: PolicySharedConfig, method: str, task: str) -> Path:

@@ -123,6 +123,18 @@ class SharedOrientationConfig(ControllerConfig):
                 f"controller parameter 'target_quaternion' = {list(q)!r}: expected a unit quaternion")
 
 
+@dataclass(frozen=True)
+class OwnSourceConfig(SharedOrientationConfig):
+    """Settings of a shared controller that brings its own orientation source (a policy, the plan):
+    the source parameters are refused."""
+
+    def validate(self) -> None:
+        super().validate()
+        if self.source != "hold" or self.target_quaternion is not None:
+            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
+                                 "this controller brings its own orientation source")
+
+
 @CONTROLLERS.register("shared_orientation")
 class SharedOrientationController(Controller):
     """User translation + source-driven orientation, one mode, assistance on a toggle button.
