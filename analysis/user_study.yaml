@@ -1,4 +1,4 @@
-# Analysis of the HITL-D user study, stage 1 (REFERENCE section 1).
+# Analysis of the HITL-D user study, stage 1 (docs/study.md).
 # `hitl-study analyze --data EXPORT --spec analysis/user_study.yaml --out OUT`
 # Identical to the built-in default (hitl_study.analysis.spec.AnalysisSpec()); a test checks it.
 title: HITL-D user study, stage 1

@@ -6,7 +6,7 @@ title: Teleoperation questionnaire
 instructions: >-
   Please rate the control method you just used on each question, from 1 (least favorable)
   to 7 (most favorable).
-reference: Stage-1 HITL-D user study (see REFERENCE section 1).
+reference: Stage-1 HITL-D user study (docs/study.md).
 scoring: per_item
 
 # Settings shared by the items: each item merges them in with `<<: *likert7`.

@@ -30,7 +30,7 @@ from hitl_study.errors import UserInputError
 from hitl_study.registry import CONTROLLERS
 from hitl_study.sim.state import RobotState, TwistCommand
 
-# Caps of the original study code (REFERENCE section 2): m/s along base x/y/z, rad/s about tool x/y/z.
+# Caps of the original study code (docs/control.md): m/s along base x/y/z, rad/s about tool x/y/z.
 LINEAR_CAP = (0.05, 0.05, 0.08)
 ANGULAR_CAP = (0.5, 0.3, 0.5)
 

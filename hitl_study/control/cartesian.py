@@ -2,7 +2,7 @@
 
 References
 ----------
-REFERENCE section 2 (the original study code's mapping and caps).
+docs/control.md (the original study code's mapping and caps).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ class CartesianController(Controller):
 
     config_class = CartesianConfig
     mode_names = ("translation", "orientation")
-    description = "Two modes: base-frame translation, tool-frame rotation (REFERENCE section 2)"
+    description = "Two modes: base-frame translation, tool-frame rotation (docs/control.md)"
 
     def command(self, device: DeviceState, state: RobotState) -> TwistCommand:
         cfg = self.config

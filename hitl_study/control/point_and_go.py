@@ -8,7 +8,7 @@ own x / y axes (pitch / yaw of the pointing direction), twist rolls it about the
 References
 ----------
 .. [1] Wang et al. (2025). Point and Go: intuitive reference frame reallocation in mode switching
-   for assisted teleoperation. REFERENCE section 2.
+   for assisted teleoperation. docs/control.md.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ rotation axes, when the device has them, are summed with the law's command (not 
 
 References
 ----------
-REFERENCE section 2 (HITL-D shared control, the orientation law and its constants).
+docs/control.md (HITL-D shared control, the orientation law and its constants).
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ from hitl_study.registry import CONTROLLERS
 from hitl_study.sim.state import RobotState, TwistCommand
 
 # The study code: 0.05 per degree of error, times 0.5 before the caps -> 0.025 * 180 / pi per
-# radian (our reading, REFERENCE section 2).
+# radian (our reading, docs/control.md).
 DEFAULT_GAIN = 0.025 * 180.0 / math.pi
 DEFAULT_DEAD_BAND_DEG = 0.5
 
@@ -168,7 +168,7 @@ class SharedOrientationController(Controller):
 
     config_class = SharedOrientationConfig
     mode_names = ("shared",)
-    description = "User translation; orientation from a source (HITL-D law, REFERENCE section 2)"
+    description = "User translation; orientation from a source (HITL-D law, docs/control.md)"
     has_assistance = True
 
     def __init__(

@@ -2,7 +2,7 @@
 
 References
 ----------
-REFERENCE section 2: Xbox 360 pad, left stick x/y and triggers translate, right stick and B/Y rotate.
+docs/control.md: Xbox 360 pad, left stick x/y and triggers translate, right stick and B/Y rotate.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """A simulated participant's parameters, drawn once per participant from a seed (their "skill").
 
 The same parameters drive every control method: nothing here knows of a controller. Ranges follow
-the published figures collected in REFERENCE section 8 (docs/simulated_participants.md explains
+the published figures listed in docs/simulated_participants.md (which explains
 each one and its source).
 """
 

@@ -68,7 +68,7 @@ class CameraConfig:
 
 #: The camera of study sessions and of recorded demonstrations: the same view and resolution, so a
 #: policy sees in a session what it was trained on. 160x120 renders in ~26 ms here (320x240: ~38 ms,
-#: REFERENCE section 4) and still gives ~15k points on the task area.
+#: docs/simulation.md) and still gives ~15k points on the task area.
 STUDY_CAMERA = CameraConfig(width=160, height=120)
 
 

@@ -21,7 +21,7 @@ HOME_DEG = (0.1, 65.0, -179.9, -120.0, 0.0, 100.0, 90.0)
 
 @dataclass(frozen=True)
 class SpeedLimits:
-    """Caps of the original study code (REFERENCE section 2).
+    """Caps of the original study code (docs/control.md).
 
     Attributes
     ----------

@@ -1,6 +1,6 @@
 """Published reference data pushed through our own analyze path (CSV files -> CLI -> results.json).
 
-Reference values: pingouin's datasets and their documented results (REFERENCE section 6), which
+Reference values: pingouin's datasets and their documented results (docs/analysis.md), which
 pingouin validates against real-statistics.com (rm_anova2, cochran) and R's friedman.test (wine).
 """
 

@@ -1,4 +1,4 @@
-"""``cartesian``: the study's mapping (REFERENCE section 2)."""
+"""``cartesian``: the study's mapping (docs/control.md)."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ from hitl_study.surveys import SHIPPED_DIR, expand_items, load_form
 
 REPO = Path(__file__).resolve().parents[2]
 
-# REFERENCE section 1.
+# The stage-1 study's seven items, worded as its participants read them.
 LIKERT_QUESTIONS = {
     "Confidence": "How confident are you in using the teleoperation mapping?",
     "Easier": "How easy was completing the task with this method?",

@@ -1,4 +1,4 @@
-"""Scoring functions against the worked examples of REFERENCE section 5 and the instruments' rules."""
+"""Scoring functions against hand-worked examples and the instruments' published rules."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from hitl_study.surveys import (
 )
 
 SUBSCALES = ["mental", "physical", "temporal", "performance", "effort", "frustration"]
-# REFERENCE section 5 worked example.
+# Worked by hand with Hart & Staveland's (1988) weighting: weighted 56.0, raw 45.0.
 RATINGS = [70, 20, 50, 30, 60, 40]
 WEIGHTS = [5, 0, 3, 2, 4, 1]
 

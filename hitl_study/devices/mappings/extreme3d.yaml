@@ -1,4 +1,4 @@
-# Logitech Extreme 3D Pro, the participants' joystick (REFERENCE section 2).
+# Logitech Extreme 3D Pro, the participants' joystick (docs/control.md).
 # Raw indices as SDL2 / pygame report them on Linux: axis 0 stick x (right +), axis 1 stick y
 # (forward -), axis 2 twist (clockwise +), axis 3 throttle (forward -); button index = printed
 # number - 1 (0 trigger, 1 thumb button, 2-5 stick head, 6-11 base).

@@ -1,4 +1,4 @@
-# Xbox 360 pad, the demonstrator's device (REFERENCE section 2).
+# Xbox 360 pad, the demonstrator's device (docs/control.md).
 # Raw indices as SDL2 / pygame report them with the Linux xpad driver: axes 0/1 left stick x/y
 # (up -), 2 left trigger (rest -1), 3/4 right stick x/y (up -), 5 right trigger (rest -1);
 # buttons 0 A, 1 B, 2 X, 3 Y, 4 LB, 5 RB, 6 Back, 7 Start, 8 Guide, 9/10 stick clicks.
