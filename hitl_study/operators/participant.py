@@ -7,7 +7,6 @@ hand on the joystick. docs/simulated_participants.md describes the model and its
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +33,8 @@ from hitl_study.operators.model import (
     to_device_values,
 )
 from hitl_study.operators.params import ParticipantParams
+from hitl_study.operators.perception import Perception
+from hitl_study.operators.stall import StallWatch
 from hitl_study.sim.state import RobotState
 from hitl_study.sim.tasks.base import Phase
 
@@ -51,7 +52,6 @@ DESCENTS = {"grasp": 2.0, "insert": 1.0, "place": 2.0}
 # Once lined up and going down, a person does not stop for an error this much smaller than what
 # made them line up (hysteresis): perceiving 2 deg against a 2 deg tolerance is a coin toss.
 GOING_DOWN_SLACK = 1.5
-PERCEPTION_TAU_S = 0.5  # how long a misjudged distance or angle persists (correlation time)
 _DONE, _SWITCH = 0.8, 1.0  # reducible error (in phase tolerances) below which a mode is "done"
 
 
@@ -165,12 +165,13 @@ class SimulatedParticipant:
         self._trial_counter += 1
         self.rng = np.random.default_rng([self.seed, int(seed) & 0xFFFFFFFF, self._trial_counter])
         self.t = 0.0
-        self._noise, self._noise_t = self.rng.normal(0.0, 1.0, 6), 0.0  # perception noise state
+        self.perception = Perception(self.params, self.rng)
         self.after_reset()
 
     def after_reset(self) -> None:
         """The scene was put back (robot home): forget the plan state, keep the noise stream."""
-        self._buffer: deque = deque()
+        self.perception.forget()
+        self.stall = StallWatch(self.params, self.dt)
         self._key: tuple[str, str] | None = None
         self._target: Phase | None = None
         self._retreat: Phase | None = None
@@ -185,13 +186,10 @@ class SimulatedParticipant:
         self._best_steer = np.inf  # smallest steering misalignment since the last progress, rad
         self._last_progress = self.t
         self._phases_done = 0
-        self._seen: deque = deque()  # (t, position, rotation) as perceived
-        self._predicted: deque = deque()  # (t, predicted twist in comparison units)
         self._blocked: dict[tuple[int, int], float] = {}  # (mode, axis) -> blocked until t
         self._backoff: _Command | None = None
         self._going_down: tuple[str, str] | None = None  # the descent lined up for, (phase, object)
         self._descent_start: tuple[tuple[str, str], float] | None = None  # (phase key, hand z)
-        self._last_mode: int | None = None
         self.wants_reset = False
 
     def take_events(self) -> list[tuple[str, dict]]:
@@ -202,27 +200,6 @@ class SimulatedParticipant:
     def current_phase(self) -> Phase | None:
         """The plan phase being worked on (a lift of the hand between phases included), if any."""
         return self._retreat if self._retreat is not None else self._target
-
-    # ------------------------------------------------------------------ perception
-    def _perceive(self, state: RobotState, plan: list[Phase]) -> tuple[RobotState, list[Phase]]:
-        self._buffer.append((self.t, state, plan))
-        horizon = self.t - self.params.reaction_time_s
-        while len(self._buffer) > 1 and self._buffer[1][0] <= horizon:
-            self._buffer.popleft()
-        _, seen_state, seen_plan = self._buffer[0]
-        return seen_state, seen_plan
-
-    def _noisy(self, e_p: np.ndarray, e_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        p = self.params
-        # a misjudgement of a scene persists while one looks at it: the noise is an
-        # Ornstein-Uhlenbeck process (unit variance, correlation time PERCEPTION_TAU_S)
-        decay = np.exp(-max(self.t - self._noise_t, 0.0) / PERCEPTION_TAU_S)
-        self._noise = decay * self._noise + np.sqrt(1.0 - decay**2) * self.rng.normal(0.0, 1.0, 6)
-        self._noise_t = self.t
-        # per direction (Weber): the height above a hole does not blur how far off to the side it is
-        sd_p = p.perception_noise_m + 0.03 * np.abs(e_p)
-        sd_r = np.radians(p.perception_noise_deg) + 0.03 * np.linalg.norm(e_r)
-        return e_p + sd_p * self._noise[:3], e_r + sd_r / np.sqrt(3) * self._noise[3:]
 
     # ------------------------------------------------------------------ plan tracking
     def _current(self, state: RobotState, plan: list[Phase]) -> Phase | None:
@@ -255,42 +232,6 @@ class SimulatedParticipant:
         self._best_steer = np.inf
 
     # ------------------------------------------------------------------ noticing a robot that does not follow
-    def _watch(self, state: RobotState) -> None:
-        mode = self.controller.mode
-        if mode != self._last_mode:  # another mode (or the arm elsewhere): judge afresh
-            self._last_mode = mode
-            self._blocked.clear()
-            self._predicted.clear()
-            self._seen.clear()
-        self._seen.append((self.t, np.asarray(state.ee_position, dtype=float),
-                           Rotation.from_quat(state.ee_quaternion)))
-        horizon = self.t - self.params.stall_window_s - self.params.reaction_time_s - 0.5
-        while self._seen and self._seen[0][0] < horizon:
-            self._seen.popleft()
-        while self._predicted and self._predicted[0][0] < horizon:
-            self._predicted.popleft()
-
-    def _stalled(self) -> bool:
-        """The robot did much less than the commands of the last window should have done.
-
-        What is seen now shows the commands of one reaction time ago, so the window of seen motion
-        is compared with the commands one reaction time earlier.
-        """
-        p, t = self.params, self.t
-        window, lag = p.stall_window_s, p.reaction_time_s
-        if not self._seen or self._seen[0][0] > t - window:
-            return False
-        expected = sum((pred for ts, pred in self._predicted if t - lag - window <= ts < t - lag),
-                       np.zeros(6)) * self.dt
-        size = float(np.linalg.norm(expected))
-        if size < 1.5:  # too little commanded to tell (1.5 cm / 7.5 deg)
-            return False
-        t0, p0, r0 = next(item for item in self._seen if item[0] >= t - window)
-        _, p1, r1 = self._seen[-1]
-        actual = np.concatenate([(p1 - p0) / POSITION_SCALE_M,
-                                 (r0.inv() * r1).as_rotvec() / ROTATION_SCALE_RAD])
-        return float(actual @ expected) / size**2 < 0.3
-
     def _on_stall(self) -> None:
         """Stop pushing the ways of the last command (for a while)."""
         cmd = self._command
@@ -300,8 +241,7 @@ class SimulatedParticipant:
                 self._blocked[(mode, j)] = sign
         self.events.append(("no_response", {"mode": mode, "axes": dict(cmd.axes) if cmd else {}}))
         self._command = None
-        self._predicted.clear()
-        self._seen.clear()
+        self.stall.forget()
 
     # ------------------------------------------------------------------ acting
     def act(self, state: RobotState, plan: list[Phase]) -> DeviceState:
@@ -321,7 +261,7 @@ class SimulatedParticipant:
         """
         if self.controller is None:
             raise RuntimeError("SimulatedParticipant.act() before begin_block()")
-        seen, seen_plan = self._perceive(state, plan)
+        seen, seen_plan = self.perception.see(self.t, state, plan)
         try:
             return self._decide(seen, seen_plan)
         finally:
@@ -333,7 +273,8 @@ class SimulatedParticipant:
 
     def _decide(self, state: RobotState, plan: list[Phase]) -> DeviceState:
         p, t = self.params, self.t
-        self._watch(state)
+        if self.stall.watch(t, self.controller.mode, state):
+            self._blocked.clear()  # another mode (or the arm elsewhere): judge afresh
         if self._switch_at is not None:
             if t < self._switch_at:  # the switch cost: deciding, finding the button
                 return self._emit({}, {})
@@ -360,7 +301,7 @@ class SimulatedParticipant:
                 return self._emit({}, {BUTTON_GRIPPER_OPEN: True})
         if self._gripper is not None:
             return self._operate_gripper(state, plan, phase)
-        e_p, e_r = self._noisy(*phase_errors(phase, state, self.symmetric_grasps))
+        e_p, e_r = self.perception.misjudge(t, *phase_errors(phase, state, self.symmetric_grasps))
         tol_p = phase.position_tolerance_m
         tol_r = np.radians(phase.accepted_deg if self.judge_by_capture else
                            phase.orientation_tolerance_deg)
@@ -511,7 +452,7 @@ class SimulatedParticipant:
         if phase.gripper == "open" and state.gripper_opening < 0.9 and state.grasped_object is None:
             grip = {BUTTON_GRIPPER_OPEN: True}
         cmd = self._command
-        if self._stalled():
+        if self.stall.stalled(t):
             pushed_down = cmd is not None and cmd.predicted[2] < -0.5  # > 5 mm/s down
             self._on_stall()
             cmd = None
@@ -531,7 +472,7 @@ class SimulatedParticipant:
                 self._lift_hand(state, phase.object, JAM_LIFT_M, 0.01)
                 return self._emit({}, grip)
         if cmd is not None and t < cmd.until_s:
-            self._predicted.append((t, cmd.predicted))
+            self.stall.expect(t, cmd.predicted)
             return self._emit(cmd.axes, grip)
         if cmd is not None and t < cmd.wait_until_s:
             return self._emit({}, grip)
@@ -612,5 +553,5 @@ class SimulatedParticipant:
         else:
             self._command = _Command(axes, t + p.decision_interval_s, t + p.decision_interval_s,
                                      predicted, signs)
-        self._predicted.append((t, predicted))
+        self.stall.expect(t, predicted)
         return self._emit(axes, grip)
