@@ -24,7 +24,7 @@ from hitl_study.study.apparatus import (
     Respondent,
     TrialResult,
 )
-from hitl_study.study.counterbalance import balanced_latin_square, method_order, next_slot
+from hitl_study.study.counterbalance import balanced_latin_square, method_order
 from hitl_study.study.forms import FormInterruptedError, give_form
 from hitl_study.study.protocol import LoadedProtocol, Protocol
 from hitl_study.study.provenance import session_provenance
@@ -101,18 +101,23 @@ def register(
     Raises
     ------
     UserInputError
-        The id has completed the study; an unfinished session exists and ``resume`` is false; or
-        ``resume`` is true and there is nothing to resume.
+        The id has completed the study; an unfinished session exists and ``resume`` is false;
+        ``resume`` is true and there is nothing to resume; or another process runs this id now.
+
+    Notes
+    -----
+    Race-safe: the participant is claimed first (:mod:`hitl_study.study.claims`), so the checks of
+    its existing session cannot change under us, and the slot is chosen and the session inserted
+    in one write transaction (:meth:`Store.register_session`).
     """
     protocol = loaded.protocol
     if not participant or not participant.replace("-", "").replace("_", "").isalnum():
         raise UserInputError(
             f"participant id {participant!r}: use a pseudonymous id of letters, digits, '-' or '_'"
         )
-    study = store.get_meta("study")
-    if study is None:
-        store.set_meta("study", protocol.study)
-    elif study != protocol.study:
+    store.claim(participant)  # held until the store closes: one process per participant
+    study = store.bind_study(protocol.study)
+    if study != protocol.study:
         raise UserInputError(
             f"data directory {store.data_dir} belongs to study {study!r}, the protocol is "
             f"{protocol.study!r}"
@@ -137,19 +142,18 @@ def register(
         return existing, True
     if resume:
         raise UserInputError(f"participant {participant!r} has no session to resume")
-    completed, held = store.slots()
-    slot = next_slot(completed, held)
-    order, row = method_order(
-        [m.id for m in protocol.methods],
-        protocol.counterbalancing.scheme,
-        slot,
-        protocol.counterbalancing.seed,
-    )
     seed = session_seed(protocol, participant)
-    provenance = session_provenance(loaded, counterbalance_row=row, slot=slot, seed=seed)
-    session = store.create_session(
-        participant, protocol.study, slot, row, order, seed, synthetic, provenance
-    )
+    methods = [m.id for m in protocol.methods]
+    # computed once, outside the write transaction (it asks git for the commit)
+    base = session_provenance(loaded, counterbalance_row=-1, slot=-1, seed=seed)
+
+    def assign(slot: int) -> tuple[list[str], int, dict]:
+        order, row = method_order(methods, protocol.counterbalancing.scheme, slot,
+                                  protocol.counterbalancing.seed)
+        return order, row, {**base, "counterbalance_row": row, "slot": slot}
+
+    session = store.register_session(participant, protocol.study, seed=seed, synthetic=synthetic,
+                                     assign=assign)
     return session, False
 
 

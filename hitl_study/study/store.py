@@ -13,7 +13,8 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-import time
+import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -22,100 +23,13 @@ from typing import Any
 import numpy as np
 
 from hitl_study.errors import UserInputError
+from hitl_study.study.claims import ParticipantClaim
+from hitl_study.study.counterbalance import next_slot
+from hitl_study.study.store_file import SCHEMA_VERSION, create_store_file, open_store_file, prepare_data_dir
 
-SCHEMA_VERSION = 1
+__all__ = ["DB_NAME", "SCHEMA_VERSION", "SessionRow", "Store", "now_iso"]
+
 DB_NAME = "study.sqlite"
-OPEN_TIMEOUT_S = 60.0  # how long opening waits for another process that holds the store
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS participants (
-    id TEXT PRIMARY KEY, created_at TEXT NOT NULL, synthetic INTEGER NOT NULL DEFAULT 0
-);
-CREATE TABLE IF NOT EXISTS sessions (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    participant TEXT NOT NULL UNIQUE REFERENCES participants(id),
-    study TEXT NOT NULL,
-    status TEXT NOT NULL,              -- running | interrupted | completed | withdrawn
-    slot INTEGER NOT NULL,             -- counterbalancing slot
-    counterbalance_row INTEGER NOT NULL,
-    method_order TEXT NOT NULL,        -- JSON list
-    seed INTEGER NOT NULL,
-    synthetic INTEGER NOT NULL DEFAULT 0,
-    provenance TEXT NOT NULL,          -- JSON
-    started_at TEXT NOT NULL,
-    ended_at TEXT,
-    note TEXT
-);
-CREATE TABLE IF NOT EXISTS blocks (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    session_id INTEGER NOT NULL REFERENCES sessions(id),
-    position INTEGER NOT NULL,
-    method TEXT NOT NULL,
-    task TEXT NOT NULL,
-    status TEXT NOT NULL,              -- running | completed
-    started_at TEXT NOT NULL,
-    ended_at TEXT,
-    UNIQUE (session_id, position)
-);
-CREATE TABLE IF NOT EXISTS trials (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    session_id INTEGER NOT NULL REFERENCES sessions(id),
-    block_id INTEGER NOT NULL REFERENCES blocks(id),
-    trial INTEGER NOT NULL,
-    attempt INTEGER NOT NULL,
-    seed INTEGER NOT NULL,
-    status TEXT NOT NULL,              -- running | completed | interrupted
-    outcome TEXT,                      -- success | failure | timeout
-    completion_time_s REAL,
-    success INTEGER,
-    timed_out INTEGER,
-    resets_required INTEGER,
-    resets_requested INTEGER,
-    mode_switches INTEGER,
-    trajectory TEXT,
-    started_at TEXT NOT NULL,
-    ended_at TEXT,
-    UNIQUE (block_id, trial, attempt)
-);
-CREATE UNIQUE INDEX IF NOT EXISTS one_completed_trial
-    ON trials (block_id, trial) WHERE status = 'completed';
-CREATE TABLE IF NOT EXISTS events (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    session_id INTEGER NOT NULL REFERENCES sessions(id),
-    block_id INTEGER,
-    trial_id INTEGER,
-    kind TEXT NOT NULL,
-    t_s REAL,                          -- trial time (control ticks / rate) when in a trial
-    at TEXT NOT NULL,
-    data TEXT NOT NULL                 -- JSON
-);
-CREATE TABLE IF NOT EXISTS forms (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    session_id INTEGER NOT NULL REFERENCES sessions(id),
-    method TEXT NOT NULL,
-    task TEXT NOT NULL,
-    form TEXT NOT NULL,
-    status TEXT NOT NULL,              -- running | completed
-    synthetic INTEGER NOT NULL DEFAULT 0,
-    presentation TEXT NOT NULL,        -- JSON: options, seed, concrete items
-    scores TEXT,                       -- JSON scale -> score
-    started_at TEXT NOT NULL,
-    completed_at TEXT,
-    UNIQUE (session_id, method, task, form)
-);
-CREATE TABLE IF NOT EXISTS answers (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    form_id INTEGER NOT NULL REFERENCES forms(id),
-    item TEXT NOT NULL,
-    raw TEXT NOT NULL,                 -- JSON value as given
-    score REAL,
-    response_time_s REAL,
-    answered_at TEXT NOT NULL,
-    revisions INTEGER NOT NULL DEFAULT 0,
-    UNIQUE (form_id, item)
-);
-"""
 
 
 def now_iso() -> str:
@@ -143,84 +57,45 @@ class Store:
     Parameters
     ----------
     data_dir : str or Path
-        Created when missing. Holds ``study.sqlite`` and ``trajectories/``.
+        Created when missing. Holds ``study.sqlite``, ``trajectories/`` and ``locks/``. Only a
+        missing ``study.sqlite`` starts a new store (:mod:`hitl_study.study.store_file`).
 
     Raises
     ------
     UserInputError
-        When the directory holds a store of another schema version, or a file that is not one.
+        The directory is a file or cannot be written; ``study.sqlite`` is empty, foreign, corrupt,
+        of another schema version, or locked by another process for too long.
     """
 
     def __init__(self, data_dir: str | Path) -> None:
         self.data_dir = Path(data_dir)
-        if self.data_dir.exists() and not self.data_dir.is_dir():
-            raise UserInputError("is not a directory", path=self.data_dir)
-        self.data_dir.mkdir(parents=True, exist_ok=True)
+        prepare_data_dir(self.data_dir)
         self.path = self.data_dir / DB_NAME
         self.trajectory_dir = self.data_dir / "trajectories"
-        deadline = time.monotonic() + OPEN_TIMEOUT_S
-        while True:
-            try:
-                self._open()
-                break
-            except sqlite3.OperationalError as exc:
-                # switching a new file to WAL needs it alone: a process opening it at the same
-                # moment can be told "locked" at once, whatever the busy timeout
-                if "locked" not in str(exc) and "busy" not in str(exc):
-                    raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
-                if time.monotonic() > deadline:
-                    raise UserInputError(
-                        f"store is locked by another process for over {OPEN_TIMEOUT_S:.0f} s",
-                        path=self.path) from None
-                time.sleep(0.1)
-            except sqlite3.DatabaseError as exc:
-                raise UserInputError(f"not a hitl_study store ({exc})", path=self.path) from None
-
-    def _open(self) -> None:
-        self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        try:
-            self.db.row_factory = sqlite3.Row
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=FULL")
-            self.db.execute("PRAGMA foreign_keys=ON")
-            self._migrate()
-        except BaseException:
-            self.db.close()  # a refused or wrong store leaves no connection behind
-            raise
-
-    # --- schema -------------------------------------------------------------------------------
-    def _migrate(self) -> None:
-        # one immediate transaction: processes opening a new store at once (parallel simulated
-        # sessions) create it exactly once
-        with self.transaction():
-            tables = {r[0] for r in self.db.execute(
-                "SELECT name FROM sqlite_master WHERE type='table'")}
-            row = None
-            if "meta" in tables:
-                row = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
-            if row is None:
-                if tables - {"meta", "sqlite_sequence"}:
-                    raise UserInputError("database has tables but no schema version", path=self.path)
-                for statement in _SCHEMA.split(";"):
-                    if statement.strip():
-                        self.db.execute(statement)
-                self.db.execute(
-                    "INSERT INTO meta (key, value) VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),)
-                )
-                return
-        version = int(row[0])
-        if version != SCHEMA_VERSION:
-            raise UserInputError(
-                f"store schema version {version}, this hitl_study reads version {SCHEMA_VERSION}",
-                path=self.path,
-            )
+        self._claims: list[ParticipantClaim] = []
+        if not self.path.exists():
+            create_store_file(self.path)
+        self.db = open_store_file(self.path)
 
     def transaction(self) -> "_Transaction":
         """Context manager for one committed unit of work."""
         return _Transaction(self.db)
 
     def close(self) -> None:
+        for claim in self._claims:
+            claim.release()
+        self._claims.clear()
         self.db.close()
+
+    def claim(self, participant: str) -> None:
+        """Claim ``participant`` for this process until the store is closed.
+
+        Raises
+        ------
+        UserInputError
+            Another process runs this participant now.
+        """
+        self._claims.append(ParticipantClaim(self.data_dir, participant))
 
     def __enter__(self) -> "Store":
         return self
@@ -259,18 +134,43 @@ class Store:
                 held.append(row["slot"])
         return completed, held
 
-    def create_session(
+    def bind_study(self, study: str) -> str:
+        """Name the store's study when it has none yet; returns the study it belongs to."""
+        with self.transaction():
+            self.db.execute("INSERT OR IGNORE INTO meta (key, value) VALUES ('study', ?)", (study,))
+            return self.db.execute("SELECT value FROM meta WHERE key='study'").fetchone()[0]
+
+    def register_session(
         self,
         participant: str,
         study: str,
-        slot: int,
-        counterbalance_row: int,
-        method_order: list[str],
+        *,
         seed: int,
         synthetic: bool,
-        provenance: dict,
+        assign: Callable[[int], tuple[list[str], int, dict]],
     ) -> SessionRow:
+        """Choose the next free counterbalancing slot and insert a running session, atomically.
+
+        The slot is read and the session written in one ``BEGIN IMMEDIATE`` transaction, so
+        processes registering participants at the same moment never share a slot.
+
+        Parameters
+        ----------
+        participant, study : str
+        seed : int
+            The session seed.
+        synthetic : bool
+        assign : callable
+            ``slot -> (method order, counterbalance row, provenance)`` (the protocol's scheme).
+
+        Returns
+        -------
+        SessionRow
+        """
         with self.transaction():
+            completed, held = self.slots()
+            slot = next_slot(completed, held)
+            order, row, provenance = assign(slot)
             self.db.execute(
                 "INSERT OR IGNORE INTO participants (id, created_at, synthetic) VALUES (?, ?, ?)",
                 (participant, now_iso(), int(synthetic)),
@@ -279,8 +179,8 @@ class Store:
                 "INSERT INTO sessions (participant, study, status, slot, counterbalance_row, "
                 "method_order, seed, synthetic, provenance, started_at) "
                 "VALUES (?, ?, 'running', ?, ?, ?, ?, ?, ?, ?)",
-                (participant, study, slot, counterbalance_row, json.dumps(method_order), seed,
-                 int(synthetic), json.dumps(provenance), now_iso()),
+                (participant, study, slot, row, json.dumps(order), seed, int(synthetic),
+                 json.dumps(provenance), now_iso()),
             )
         return self.session_for(participant)  # type: ignore[return-value]
 
@@ -376,13 +276,29 @@ class Store:
             )
 
     def write_trajectory(self, name: str, columns: list[str], rows: np.ndarray) -> str:
-        """Write a trajectory atomically as ``trajectories/<name>.npz``; returns the relative path."""
-        self.trajectory_dir.mkdir(exist_ok=True)
+        """Write a trajectory as ``trajectories/<name>.npz``; returns the relative path.
+
+        Written under a unique temporary name, then linked into place: a reader never sees half a
+        file, and an existing file is never replaced (the name gets a ``-2``, ``-3`` ... suffix).
+        """
         final = self.trajectory_dir / f"{name}.npz"
-        temp = final.with_suffix(".tmp.npz")
-        np.savez_compressed(temp, columns=np.array(columns), data=np.asarray(rows, dtype=np.float64))
-        os.replace(temp, final)
-        return str(final.relative_to(self.data_dir))
+        final.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=final.parent, prefix=".", suffix=".tmp", delete=False) as file:
+            temp = Path(file.name)
+            np.savez_compressed(file, columns=np.array(columns), data=np.asarray(rows, dtype=np.float64))
+            file.flush()
+            os.fsync(file.fileno())
+        try:
+            for copy in range(1, 1000):
+                target = final if copy == 1 else final.with_name(f"{final.stem}-{copy}.npz")
+                try:
+                    os.link(temp, target)
+                    return str(target.relative_to(self.data_dir))
+                except FileExistsError:
+                    continue
+            raise UserInputError("999 trajectory files of this name exist already", path=final)
+        finally:
+            temp.unlink(missing_ok=True)
 
     # --- events -------------------------------------------------------------------------------
     def add_event(
