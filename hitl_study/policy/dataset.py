@@ -4,7 +4,8 @@ Layout (documented for recorders in ``docs/policy.md``)::
 
     demos.zarr/
       zarr.json                 attrs: format, format_version, provenance, prompts, task_objects,
-                                       point_label_prompts, camera_to_base
+                                       point_label_prompts, camera_to_base, checksums (array path ->
+                                       SHA-256 of its values, verified on load)
       data/point_cloud          (T, N, 6) float32  xyz (m) + rgb (0..1), camera frame; NaN rows = no point
       data/point_labels         (T, N)    int16    optional: segmentation label per point (0 = none)
       data/ee_position          (T, 3)    float32  end-effector position, base frame, m
@@ -33,9 +34,10 @@ import zarr
 from hitl_study import __version__
 from hitl_study.errors import UserInputError
 from hitl_study.policy import keys as K
+from hitl_study.policy.dataset_integrity import ArrayDigests, verify_checksums
 
 FORMAT_NAME = "hitl_study.demonstrations"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: per-array SHA-256 in the ``checksums`` attribute, verified on load
 _PROMPT_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
 _STEP_ARRAYS = {  # name -> (per-step shape given N, dtype)
     K.EE_POSITION: ((3,), "float32"),
@@ -150,6 +152,7 @@ def write_demonstrations(
     if pose.shape != (4, 4):
         raise UserInputError("camera_to_base must be a 4x4 matrix")
     root = zarr.open_group(str(path), mode="w")
+    digests = ArrayDigests()
     ends: list[int] = []
     arrays: dict[str, zarr.Array] = {}
     prompts: tuple[str, ...] | None = None
@@ -173,14 +176,18 @@ def write_demonstrations(
                 value = episode.centroids[name.split("/", 1)[1]]
             else:
                 value = getattr(episode, name)
-            array.append(np.asarray(value, dtype=array.dtype))
+            block = np.asarray(value, dtype=array.dtype)
+            array.append(block)
+            digests.update(f"{K.DATA_GROUP}/{name}", block)
         ends.append((ends[-1] if ends else 0) + len(episode))
     if prompts is None:
         raise UserInputError("no episodes to write")
     missing_objects = [o for o in task_objects if o not in prompts]
     if missing_objects:
         raise UserInputError(f"task objects {missing_objects} have no centroids")
-    root.create_array(f"{K.META_GROUP}/{K.EPISODE_ENDS}", data=np.asarray(ends, dtype=np.int64))
+    ends_array = np.asarray(ends, dtype=np.int64)
+    root.create_array(f"{K.META_GROUP}/{K.EPISODE_ENDS}", data=ends_array)
+    digests.update(f"{K.META_GROUP}/{K.EPISODE_ENDS}", ends_array)
     root.attrs.update({
         K.ATTR_FORMAT: FORMAT_NAME,
         K.ATTR_FORMAT_VERSION: FORMAT_VERSION,
@@ -190,6 +197,7 @@ def write_demonstrations(
         K.ATTR_TASK_OBJECTS: list(task_objects),
         K.ATTR_POINT_LABEL_PROMPTS: {str(k): v for k, v in (point_label_prompts or {}).items()},
         K.ATTR_CAMERA_TO_BASE: pose.tolist(),
+        K.ATTR_CHECKSUMS: digests.hexdigests(),
     })
     return path
 
@@ -294,29 +302,86 @@ class Demonstrations:
         return digest.hexdigest()
 
 
-def load_demonstrations(path: str | Path) -> Demonstrations:
+def load_demonstrations(path: str | Path, *, verify: bool = True) -> Demonstrations:
     """Open a demonstration dataset written by :func:`write_demonstrations`.
+
+    Parameters
+    ----------
+    path : str or Path
+    verify : bool
+        Recompute every array's SHA-256 and compare it with the one stored at writing (format
+        version 2; version 1 datasets have none and get the layout checks only).
 
     Raises
     ------
     UserInputError
-        Not a directory, not a zarr group, not this format, or a newer format version.
+        Not a directory, not a zarr group, not this format, a newer format version, arrays of the
+        wrong dtype or shape, missing or inconsistent ``episode_ends``, or an array that fails its
+        checksum (a deleted or damaged chunk).
     """
     path = Path(path)
     if not path.is_dir():
         raise UserInputError("no such demonstration directory", path=path)
     try:
         root = zarr.open_group(str(path), mode="r")
-    except (FileNotFoundError, ValueError, zarr.errors.GroupNotFoundError):
+        attrs = dict(root.attrs)
+    except (FileNotFoundError, ValueError, TypeError, KeyError, zarr.errors.BaseZarrError):
         raise UserInputError("not a zarr group (expected a demonstration dataset)", path=path) from None
-    attrs = dict(root.attrs)
     if attrs.get(K.ATTR_FORMAT) != FORMAT_NAME:
-        raise UserInputError(f"not a demonstration dataset (format {attrs.get(K.ATTR_FORMAT)!r})", path=path)
-    if int(attrs.get(K.ATTR_FORMAT_VERSION, 0)) > FORMAT_VERSION:
-        raise UserInputError(f"format version {attrs[K.ATTR_FORMAT_VERSION]} is newer than {FORMAT_VERSION}",
+        raise UserInputError(f"not a demonstration dataset (format {str(attrs.get(K.ATTR_FORMAT))[:60]!r})",
                              path=path)
-    ends = np.asarray(root[f"{K.META_GROUP}/{K.EPISODE_ENDS}"][:], dtype=np.int64)
+    version = attrs.get(K.ATTR_FORMAT_VERSION)
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise UserInputError(f"format_version {str(version)[:40]!r}: expected a positive integer", path=path)
+    if version > FORMAT_VERSION:
+        raise UserInputError(f"format version {version} is newer than {FORMAT_VERSION}", path=path)
+    if verify and version >= 2:
+        verify_checksums(root, path, attrs.get(K.ATTR_CHECKSUMS))
+    ends = _episode_ends(root, path)
+    _check_layout(root, path, attrs, int(ends[-1]))
     return Demonstrations(path=path, root=root, episode_ends=ends, attrs=attrs)
+
+
+def _episode_ends(root: zarr.Group, path: Path) -> np.ndarray:
+    name = f"{K.META_GROUP}/{K.EPISODE_ENDS}"
+    if name not in root or not isinstance(root[name], zarr.Array):
+        raise UserInputError(f"has no array {name}", path=path)
+    array = root[name]
+    if array.ndim != 1 or array.dtype.kind not in "iu" or array.shape[0] == 0:
+        raise UserInputError(f"{name} must be a non-empty 1-D integer array, got {array.dtype} "
+                             f"{array.shape}", path=path)
+    ends = np.asarray(array[:], dtype=np.int64)
+    if ends[0] <= 0 or np.any(np.diff(ends) <= 0):
+        raise UserInputError(f"{name} must be positive and strictly increasing", path=path)
+    return ends
+
+
+def _check_layout(root: zarr.Group, path: Path, attrs: dict, steps: int) -> None:
+    """Every ``data/`` array has the documented dtype and per-step shape, and ``steps`` rows."""
+    expected = {name: (shape, dtype) for name, (shape, dtype) in _STEP_ARRAYS.items()}
+    expected[K.POINT_CLOUD] = (None, "float32")
+    for prompt in attrs.get(K.ATTR_PROMPTS, []):
+        expected[f"{K.CENTROIDS}/{prompt}"] = ((3,), "float32")
+    optional = {K.POINT_LABELS: (None, "int16"), K.TIME_S: ((), "float32")}
+    for name, (shape, dtype) in {**expected, **optional}.items():
+        key = f"{K.DATA_GROUP}/{name}"
+        if key not in root:
+            if name in optional:
+                continue
+            raise UserInputError(f"has no array {key}", path=path)
+        array = root[key]
+        if not isinstance(array, zarr.Array) or array.dtype != np.dtype(dtype):
+            raise UserInputError(f"{key} must be {dtype}, got {getattr(array, 'dtype', 'a group')}", path=path)
+        if array.shape[0] != steps:
+            raise UserInputError(f"{key} has {array.shape[0]} steps, episode_ends says {steps}", path=path)
+        if shape is not None and array.shape[1:] != shape:
+            raise UserInputError(f"{key} must be {(steps, *shape)}, got {array.shape}", path=path)
+    cloud = root[f"{K.DATA_GROUP}/{K.POINT_CLOUD}"]
+    if cloud.ndim != 3 or cloud.shape[2] != 6:
+        raise UserInputError(f"{K.DATA_GROUP}/{K.POINT_CLOUD} must be (T, N, 6), got {cloud.shape}", path=path)
+    labels = f"{K.DATA_GROUP}/{K.POINT_LABELS}"
+    if labels in root and root[labels].shape != cloud.shape[:2]:
+        raise UserInputError(f"{labels} must be {cloud.shape[:2]}, got {root[labels].shape}", path=path)
 
 
 def subsample_indices(episode_ends: np.ndarray, per_episode: int,

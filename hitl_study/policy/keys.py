@@ -28,6 +28,7 @@ ATTR_PROMPTS = "prompts"
 ATTR_TASK_OBJECTS = "task_objects"
 ATTR_POINT_LABEL_PROMPTS = "point_label_prompts"
 ATTR_CAMERA_TO_BASE = "camera_to_base"
+ATTR_CHECKSUMS = "checksums"  # array path -> SHA-256 of its values (format version 2)
 
 # prompts (dataset keys) whose points are the robot itself: HITL-D's self-filter drops them
 ROBOT_PROMPT = "robot"

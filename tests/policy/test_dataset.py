@@ -222,3 +222,25 @@ def test_a_lead_of_one_over_the_gain_tracks_a_demonstration_best(tmp_path):
     medians = {lead: f["median_deg"] for lead, f in figures.items()}
     assert min(medians, key=medians.get) == "0.7"
     assert medians["0.7"] < 1.0 < 5.0 < medians["0"]  # measured 0.52 vs 5.89 deg
+
+
+def test_checksums_are_written_and_a_version_1_dataset_still_loads(tmp_path):
+    import zarr
+
+    path = write_demonstrations(tmp_path / "d.zarr", [_episode(5), _episode(3, seed=1)],
+                                {"task": "t", "seed": 0, "source": "test"})
+    demos = load_demonstrations(path)
+    sums = demos.attrs[K.ATTR_CHECKSUMS]
+    assert demos.attrs[K.ATTR_FORMAT_VERSION] == 2
+    assert set(sums) == {"data/point_cloud", "data/point_labels", "data/ee_position", "data/ee_quaternion",
+                         "data/gripper", "data/joint_positions", "data/centroids/gripper",
+                         "data/centroids/cube", "meta/episode_ends"}
+    import hashlib
+    assert sums["meta/episode_ends"] == hashlib.sha256(np.array([5, 8], dtype=np.int64).tobytes()).hexdigest()
+    root = zarr.open_group(str(path), mode="r+")  # as written before checksums existed
+    root.attrs.update({K.ATTR_FORMAT_VERSION: 1})
+    del root.attrs[K.ATTR_CHECKSUMS]
+    assert load_demonstrations(path).n_steps == 8
+    root.attrs.update({K.ATTR_FORMAT_VERSION: 2})
+    with pytest.raises(UserInputError, match="has no per-array checksums"):
+        load_demonstrations(path)
