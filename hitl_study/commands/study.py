@@ -172,3 +172,60 @@ def withdraw(
             raise UserInputError(f"participant {participant!r} has completed: nothing to withdraw")
         store.set_session_status(session.id, "withdrawn", note="withdrawn by the experimenter")
     typer.echo(f"participant {participant}: withdrawn (slot {session.slot} is free again)")
+
+
+def _recorded_protocol(sessions) -> "object | None":
+    """The protocol the latest session started with, when its file is still there unchanged."""
+    from hitl_study.study.protocol import load_protocol
+
+    for session in reversed(sessions):
+        path = Path(session.provenance.get("protocol_path", ""))
+        if path.is_file():
+            try:
+                loaded = load_protocol(path, check_names=False)
+            except UserInputError:
+                return None
+            return loaded if loaded.sha256 == session.provenance.get("protocol_sha256") else None
+    return None
+
+
+@app.command("status")
+def status(
+    data: Path = typer.Option(..., "--data", help="Study data directory."),
+    protocol: Path = typer.Option(None, "--protocol",
+                                  help="Protocol YAML (default: the file the latest session used, if unchanged)."),
+) -> None:
+    """Which participants finished, which counterbalancing slots are used, and which slot is next."""
+    from hitl_study.study.counterbalance import method_order
+    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.store import DB_NAME, Store
+
+    if not data.is_dir():
+        raise UserInputError("no such data directory", path=data)
+    if not (data / DB_NAME).exists():
+        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data)
+    with Store(data) as store:
+        sessions, trials, next_slot = store.sessions(), store.completed_trial_counts(), store.next_slot()
+        study = store.get_meta("study") or "?"
+    loaded = load_protocol(protocol, check_names=False) if protocol is not None else _recorded_protocol(sessions)
+    p = None if loaded is None else loaded.protocol
+    planned = "?" if p is None else str(len(p.methods) * len(p.tasks) * p.trials_per_block)
+    table = Table(title=f"{study}: {len(sessions)} sessions in {data}")
+    for column in ("participant", "status", "synthetic", "slot", "row", "method order", "trials"):
+        table.add_column(column, justify="right" if column in ("slot", "row", "trials") else "left")
+    for s in sessions:
+        table.add_row(s.participant, s.status, "yes" if s.synthetic else "no", str(s.slot),
+                      str(s.counterbalance_row), ", ".join(s.method_order),
+                      f"{trials.get(s.id, 0)}/{planned}")
+    console = Console()
+    console.print(table)
+    done = sorted(s.slot for s in sessions if s.status == "completed")
+    held = sorted(s.slot for s in sessions if s.status in ("running", "interrupted"))
+    console.print(f"completed: {len(done)} participants, slots {done or 'none'}; "
+                  f"unfinished (slot held): {held or 'none'}")
+    nxt = f"next new participant takes slot {next_slot}"
+    if p is not None:
+        order, row = method_order([m.id for m in p.methods], p.counterbalancing.scheme, next_slot,
+                                  p.counterbalancing.seed)
+        nxt += f" (row {row}: {', '.join(order)})"
+    console.print(nxt)

@@ -184,6 +184,16 @@ class Store:
             )
         return self.session_for(participant)  # type: ignore[return-value]
 
+    def next_slot(self) -> int:
+        """The slot the next new participant would take (see :func:`counterbalance.next_slot`)."""
+        return next_slot(*self.slots())
+
+    def completed_trial_counts(self) -> dict[int, int]:
+        """Completed trials per session id (sessions without any are absent)."""
+        rows = self.db.execute(
+            "SELECT session_id, COUNT(*) FROM trials WHERE status='completed' GROUP BY session_id")
+        return {int(r[0]): int(r[1]) for r in rows}
+
     def set_session_status(self, session_id: int, status: str, note: str | None = None) -> None:
         ended = now_iso() if status in ("completed", "withdrawn") else None
         with self.transaction():
