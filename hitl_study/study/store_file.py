@@ -196,13 +196,14 @@ def _connect(path: Path) -> sqlite3.Connection:
     db = sqlite3.connect(path, timeout=min(BUSY_TIMEOUT_S, OPEN_TIMEOUT_S), isolation_level=None)
     try:
         db.row_factory = sqlite3.Row
-        db.execute("PRAGMA journal_mode=WAL")
-        db.execute("PRAGMA synchronous=FULL")
-        db.execute("PRAGMA foreign_keys=ON")
+        # read-only checks first: a file that is not ours is refused before anything writes to it
         problems = [r[0] for r in db.execute("PRAGMA quick_check(3)")]
         if problems != ["ok"]:
             raise UserInputError(f"store is corrupt ({problems[0].splitlines()[-1]})", path=path)
         _check_schema(db, path)
+        db.execute("PRAGMA journal_mode=WAL")  # already so in the file; a no-op then
+        db.execute("PRAGMA synchronous=FULL")
+        db.execute("PRAGMA foreign_keys=ON")
     except BaseException:
         db.close()  # a refused store leaves no connection behind
         raise
