@@ -165,6 +165,7 @@ def withdraw(
     if not (data / DB_NAME).exists():
         raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data)
     with Store(data) as store:
+        store.claim(participant)  # not while a process runs this participant
         session = store.session_for(participant)
         if session is None:
             raise UserInputError(f"participant {participant!r} has no session in {data}")

@@ -243,6 +243,8 @@ def test_a_second_process_on_the_same_participant(protocol, tmp_path, capsys):
         for extra in ([], ["--resume"]):
             assert_refused(["run", protocol, "--participant", "P01", "--data", data, "--input", "standin",
                             *extra], capsys, mentions=("being run by another process", f"pid {first.pid}"))
+        assert_refused(["withdraw", "--data", data, "--participant", "P01"], capsys,
+                       mentions=("being run by another process",))
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait()
