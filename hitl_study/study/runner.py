@@ -124,24 +124,36 @@ def register(
         )
     existing = store.session_for(participant)
     if existing is not None:
-        if existing.status == "completed":
-            raise UserInputError(f"participant {participant!r} has already completed this study")
-        if existing.status == "withdrawn":
-            raise UserInputError(f"participant {participant!r} was withdrawn from this study")
-        if not resume:
-            raise UserInputError(
-                f"participant {participant!r} has an unfinished session: pass --resume to continue it"
-            )
-        if existing.provenance.get("protocol_sha256") != loaded.sha256:
-            raise UserInputError(
-                f"participant {participant!r} started under another version of {loaded.path.name} "
-                "(its SHA-256 differs): resume with the protocol file the session started with"
-            )
-        store.mark_running_interrupted(existing.id)
-        store.set_session_status(existing.id, "running")
-        return existing, True
+        return _continue(store, loaded, existing, resume), True
     if resume:
         raise UserInputError(f"participant {participant!r} has no session to resume")
+    return _new_session(store, loaded, participant, synthetic), False
+
+
+def _continue(store: Store, loaded: LoadedProtocol, existing: SessionRow, resume: bool) -> SessionRow:
+    """Reopen an unfinished session for ``--resume``; refuse every other case."""
+    participant = existing.participant
+    if existing.status == "completed":
+        raise UserInputError(f"participant {participant!r} has already completed this study")
+    if existing.status == "withdrawn":
+        raise UserInputError(f"participant {participant!r} was withdrawn from this study")
+    if not resume:
+        raise UserInputError(
+            f"participant {participant!r} has an unfinished session: pass --resume to continue it"
+        )
+    if existing.provenance.get("protocol_sha256") != loaded.sha256:
+        raise UserInputError(
+            f"participant {participant!r} started under another version of {loaded.path.name} "
+            "(its SHA-256 differs): resume with the protocol file the session started with"
+        )
+    store.mark_running_interrupted(existing.id)
+    store.set_session_status(existing.id, "running")
+    return existing
+
+
+def _new_session(store: Store, loaded: LoadedProtocol, participant: str, synthetic: bool) -> SessionRow:
+    """Insert the participant's session in the next free counterbalancing slot."""
+    protocol = loaded.protocol
     seed = session_seed(protocol, participant)
     methods = [m.id for m in protocol.methods]
     # computed once, outside the write transaction (it asks git for the commit)
@@ -152,9 +164,8 @@ def register(
                                   protocol.counterbalancing.seed)
         return order, row, {**base, "counterbalance_row": row, "slot": slot}
 
-    session = store.register_session(participant, protocol.study, seed=seed, synthetic=synthetic,
-                                     assign=assign)
-    return session, False
+    return store.register_session(participant, protocol.study, seed=seed, synthetic=synthetic,
+                                  assign=assign)
 
 
 class _Clock:
