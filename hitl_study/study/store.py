@@ -5,7 +5,10 @@ Every finished trial, every event and every form answer is its own transaction (
 A trial row is written when the trial starts (``status='running'``) and completed when it ends; a
 resumed session marks running rows ``interrupted`` (kept for audit) and reruns that trial as a new
 attempt, so every trial ends up completed exactly once. Per-trial trajectories are compressed NumPy
-files under ``trajectories/``, referenced from the trial row.
+files under ``trajectories/``, referenced from the trial row and never overwritten.
+
+Which files open as a store is :mod:`hitl_study.study.store_file`'s concern (only a missing file
+starts a new one); one process per participant is :mod:`hitl_study.study.claims`'.
 """
 
 from __future__ import annotations
@@ -72,7 +75,7 @@ class Store:
         prepare_data_dir(self.data_dir)
         self.path = self.data_dir / DB_NAME
         self.trajectory_dir = self.data_dir / "trajectories"
-        self._claims: list[ParticipantClaim] = []
+        self._claims: dict[str, ParticipantClaim] = {}
         if not self.path.exists():
             create_store_file(self.path)
         self.db = open_store_file(self.path)
@@ -82,7 +85,7 @@ class Store:
         return _Transaction(self.db, self.path)
 
     def close(self) -> None:
-        for claim in self._claims:
+        for claim in self._claims.values():
             claim.release()
         self._claims.clear()
         self.db.close()
@@ -95,7 +98,8 @@ class Store:
         UserInputError
             Another process runs this participant now.
         """
-        self._claims.append(ParticipantClaim(self.data_dir, participant))
+        if participant not in self._claims:  # a second claim by this store is the same claim
+            self._claims[participant] = ParticipantClaim(self.data_dir, participant)
 
     def __enter__(self) -> "Store":
         return self

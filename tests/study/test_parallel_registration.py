@@ -97,6 +97,7 @@ def test_the_same_participant_in_two_open_stores_is_refused(protocol_file, tmp_p
     loaded = load_protocol(protocol_file)
     with Store(tmp_path) as first, Store(tmp_path) as second:
         register(first, loaded, "P01", resume=False, synthetic=True)
+        assert register(first, loaded, "P01", resume=True, synthetic=True)[1]  # its own claim again
         with pytest.raises(UserInputError, match="P01' is being run by another process"):
             register(second, loaded, "P01", resume=True, synthetic=True)
     with Store(tmp_path) as again:  # closing the first store released the claim
