@@ -201,6 +201,8 @@ def status(
     from hitl_study.study.protocol import load_protocol
     from hitl_study.study.store import DB_NAME, Store
 
+    if data.is_file():
+        raise UserInputError("is a file: pass the data directory that holds the study store", path=data)
     if not data.is_dir():
         raise UserInputError("no such data directory", path=data)
     if not (data / DB_NAME).exists():

@@ -323,3 +323,22 @@ def test_simulate_refuses_a_bad_store_before_any_worker(bad, template, tmp_path,
                    mentions=(says,))
     assert (data / DB_NAME).read_bytes() == before
     assert not (data / "trajectories").exists()
+
+
+@pytest.mark.parametrize("case, says", [
+    ("protocol_missing", "protocol.yaml: no such file"),
+    ("protocol_not_yaml", "protocol.yaml:2: not valid YAML"),
+    ("protocol_a_directory", "protocol.yaml: is a directory"),
+    ("data_is_the_store_file", "study.sqlite: is a file"),
+])
+def test_status_with_bad_arguments(case, says, template, tmp_path, capsys):
+    data = _copy(template, tmp_path)
+    protocol = tmp_path / "protocol.yaml"
+    if case == "protocol_not_yaml":
+        protocol.write_text("study: [unclosed\n")
+    elif case == "protocol_a_directory":
+        protocol.mkdir()
+    argv = ["status", "--data", data, "--protocol", protocol]
+    if case == "data_is_the_store_file":
+        argv = ["status", "--data", data / DB_NAME]
+    assert_refused(argv, capsys, mentions=(says,))
