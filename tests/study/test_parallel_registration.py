@@ -103,3 +103,16 @@ def test_the_same_participant_in_two_open_stores_is_refused(protocol_file, tmp_p
     with Store(tmp_path) as again:  # closing the first store released the claim
         session, resumed = register(again, loaded, "P01", resume=True, synthetic=True)
     assert resumed and session.slot == 0
+
+
+def test_one_id_registered_by_four_processes_at_once_gets_one_session(protocol_file, tmp_path):
+    data = tmp_path / "study"
+    Store(data).close()
+    got = _in_processes(_register_ids, protocol_file, data, [["P01"]] * 4)
+    assert sorted(got).count("ok") == 1, got
+    # the others are told so in one line (before: an IntegrityError traceback)
+    others = [g for g in got if g != "ok"]
+    assert all(g.startswith("UserInputError: participant 'P01' ") for g in others), others
+    assert all("being run by another process" in g or "unfinished session" in g for g in others), others
+    with Store(data) as store:
+        assert [(s.participant, s.slot) for s in store.sessions()] == [("P01", 0)]
