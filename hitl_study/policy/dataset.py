@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
+import os
 import re
+import shutil
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -151,6 +153,22 @@ def write_demonstrations(
     pose = np.eye(4) if camera_to_base is None else np.asarray(camera_to_base, dtype=float)
     if pose.shape != (4, 4):
         raise UserInputError("camera_to_base must be a 4x4 matrix")
+    # built beside the target and renamed into place: a failed or killed write leaves no dataset
+    # that looks complete, and an overwritten one stays until the new one is whole
+    temp = path.with_name(f".{path.name}.writing-{os.getpid()}")
+    shutil.rmtree(temp, ignore_errors=True)
+    try:
+        _write_group(temp, episodes, provenance, task_objects, point_label_prompts, pose)
+        _move_into_place(temp, path, overwrite)
+    finally:
+        shutil.rmtree(temp, ignore_errors=True)
+    return path
+
+
+def _write_group(path: Path, episodes: Iterable[DemonstrationEpisode], provenance: dict,
+                 task_objects: tuple[str, ...], point_label_prompts: dict[int, str] | None,
+                 pose: np.ndarray) -> None:
+    """Write the whole group at ``path``; the attributes (format, checksums) come last."""
     root = zarr.open_group(str(path), mode="w")
     digests = ArrayDigests()
     ends: list[int] = []
@@ -199,7 +217,18 @@ def write_demonstrations(
         K.ATTR_CAMERA_TO_BASE: pose.tolist(),
         K.ATTR_CHECKSUMS: digests.hexdigests(),
     })
-    return path
+
+
+def _move_into_place(temp: Path, path: Path, overwrite: bool) -> None:
+    if not path.exists():
+        os.rename(temp, path)
+        return
+    if not overwrite:
+        raise UserInputError("already exists (pass overwrite=True to replace it)", path=path)
+    old = path.with_name(f".{path.name}.replaced-{os.getpid()}")
+    os.rename(path, old)
+    os.rename(temp, path)
+    shutil.rmtree(old)
 
 
 def _create_arrays(root: zarr.Group, episode: DemonstrationEpisode, prompts) -> dict[str, zarr.Array]:

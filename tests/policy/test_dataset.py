@@ -244,3 +244,27 @@ def test_checksums_are_written_and_a_version_1_dataset_still_loads(tmp_path):
     root.attrs.update({K.ATTR_FORMAT_VERSION: 2})
     with pytest.raises(UserInputError, match="has no per-array checksums"):
         load_demonstrations(path)
+
+
+def test_a_failed_write_leaves_no_dataset_and_keeps_the_one_it_would_replace(tmp_path):
+    prov = {"task": "t", "seed": 0, "source": "test"}
+
+    def episodes(bad_second: bool):
+        yield _episode(5)
+        second = _episode(3, seed=1)
+        if bad_second:
+            second.gripper = second.gripper[:2]
+        yield second
+
+    target = tmp_path / "d.zarr"
+    with pytest.raises(UserInputError, match="episode 1: gripper"):
+        write_demonstrations(target, episodes(True), prov)
+    assert list(tmp_path.iterdir()) == []  # neither a half dataset nor its temporary sibling
+    write_demonstrations(target, episodes(False), prov)
+    before = load_demonstrations(target).attrs[K.ATTR_CHECKSUMS]
+    with pytest.raises(UserInputError, match="episode 1: gripper"):
+        write_demonstrations(target, episodes(True), prov, overwrite=True)
+    assert load_demonstrations(target).attrs[K.ATTR_CHECKSUMS] == before
+    write_demonstrations(target, [_episode(4, seed=2)], prov, overwrite=True)
+    assert load_demonstrations(target).n_steps == 4
+    assert [p.name for p in tmp_path.iterdir()] == ["d.zarr"]
