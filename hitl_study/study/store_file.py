@@ -126,7 +126,19 @@ def prepare_data_dir(data_dir: Path) -> None:
 
 
 def create_store_file(path: Path) -> None:
-    """Create a complete, empty store at ``path`` unless some file is already there."""
+    """Create a complete, empty store at ``path`` unless some file is already there.
+
+    Raises
+    ------
+    UserInputError
+        A write-ahead log of a store by that name is still there: SQLite would replay its pages
+        (someone else's committed data) into the new file.
+    """
+    wal = path.with_name(f"{path.name}-wal")
+    if wal.exists() and wal.stat().st_size > 0:
+        raise UserInputError(
+            f"{path.name} is missing but its write-ahead log is here (committed data of a deleted or "
+            f"moved store): restore {path.name}, or move {wal.name} away", path=wal)
     temp = path.with_name(f".{path.name}.new-{os.getpid()}-{time.monotonic_ns()}")
     try:
         db = sqlite3.connect(temp, isolation_level=None)

@@ -342,3 +342,18 @@ def test_status_with_bad_arguments(case, says, template, tmp_path, capsys):
     if case == "data_is_the_store_file":
         argv = ["status", "--data", data / DB_NAME]
     assert_refused(argv, capsys, mentions=(says,))
+
+
+@pytest.mark.parametrize("command", ["run", "simulate"])
+def test_a_write_ahead_log_without_its_store(command, template, protocol, tmp_path, capsys):
+    data = tmp_path / "data"
+    data.mkdir()
+    wal = data / f"{DB_NAME}-wal"
+    wal.write_bytes(np.random.default_rng(2).bytes(4096))  # left when study.sqlite was moved away
+    if command == "simulate":
+        protocol.write_text(SIM_PROTOCOL)
+        argv = ["simulate", protocol, "--participants", "1", "--data", data]
+    else:
+        argv = COMMANDS["run"](data, protocol, tmp_path)
+    assert_refused(argv, capsys, mentions=(str(wal), "write-ahead log"))
+    assert sorted(p.name for p in data.iterdir()) == [wal.name]
