@@ -202,6 +202,8 @@ def _check_header(path: Path) -> None:
             "store; move this file away", path=path)
     if head != SQLITE_MAGIC:
         raise UserInputError("is not an SQLite database, so not a hitl_study store", path=path)
+    if not os.access(path, os.W_OK):
+        raise UserInputError("store file is not writable (read-only?)", path=path)
 
 
 def _connect(path: Path) -> sqlite3.Connection:

@@ -288,7 +288,7 @@ def _run_unprivileged(argv: list) -> subprocess.CompletedProcess:
                           text=True, timeout=120, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
 
 
-@pytest.mark.parametrize("command", ["status", "withdraw", "run", "run_new_dir"])
+@pytest.mark.parametrize("command", ["status", "withdraw", "run", "run_new_dir", "run_read_only_file"])
 def test_a_read_only_data_directory(command, template, shared_tmp):
     data = shared_tmp / "data"
     shutil.copytree(template, data)
@@ -297,8 +297,14 @@ def test_a_read_only_data_directory(command, template, shared_tmp):
     for path in [protocol, *data.rglob("*")]:
         path.chmod(0o755 if path.is_dir() else 0o644)
     before = (data / DB_NAME).read_bytes()
-    data.chmod(0o555)
-    if command == "run_new_dir":
+    if command == "run_read_only_file":  # the directory is writable, the store file is not
+        (data / DB_NAME).chmod(0o444)
+        data.chmod(0o777)
+    else:
+        data.chmod(0o555)
+    if command == "run_read_only_file":
+        argv = COMMANDS["run"](data, protocol, shared_tmp)
+    elif command == "run_new_dir":
         argv = ["run", protocol, "--participant", "P09", "--data", data / "new", "--input", "standin"]
     else:
         argv = COMMANDS[command](data, protocol, shared_tmp)
@@ -307,6 +313,8 @@ def test_a_read_only_data_directory(command, template, shared_tmp):
     assert done.returncode == 2, done.stderr[-2000:]
     assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr[-2000:]
     assert str(data) in lines[0] and ("not writable" in lines[0] or "cannot create" in lines[0]), lines[0]
+    if command == "run_read_only_file":
+        assert f"{DB_NAME}: store file is not writable" in lines[0]
     assert (data / DB_NAME).read_bytes() == before
 
 
