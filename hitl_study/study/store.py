@@ -30,7 +30,7 @@ from hitl_study.study.claims import ParticipantClaim
 from hitl_study.study.counterbalance import next_slot
 from hitl_study.study.store_file import SCHEMA_VERSION, create_store_file, open_store_file, prepare_data_dir
 
-__all__ = ["DB_NAME", "SCHEMA_VERSION", "SessionRow", "Store", "now_iso"]
+__all__ = ["DB_NAME", "SCHEMA_VERSION", "SessionRow", "Store", "StoreLockedError", "now_iso"]
 
 DB_NAME = "study.sqlite"
 
@@ -390,6 +390,14 @@ class Store:
         return row is not None and row[0] == "completed"
 
 
+class StoreLockedError(UserInputError, sqlite3.OperationalError):
+    """Another process held the write lock past the busy timeout.
+
+    One line at the CLI, like any user-facing error; still an ``OperationalError`` whose text says
+    "locked", so a caller that retries on a locked database (``simulate``'s workers) still does.
+    """
+
+
 class _Transaction:
     def __init__(self, db: sqlite3.Connection, path: Path) -> None:
         self.db = db
@@ -402,7 +410,7 @@ class _Transaction:
             if "locked" not in str(exc) and "busy" not in str(exc):
                 raise
             # the busy timeout has passed: another process has held the write lock that long
-            raise UserInputError(f"store is locked by another process ({exc})", path=self.path) from None
+            raise StoreLockedError(f"store is locked by another process ({exc})", path=self.path) from None
 
     def __exit__(self, exc_type: object, *rest: object) -> None:
         self.db.execute("ROLLBACK" if exc_type else "COMMIT")
