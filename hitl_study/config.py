@@ -12,9 +12,16 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 
 M = TypeVar("M", bound=BaseModel)
+
+#: Caps of one YAML document, counted with every alias expanded (what the validators then see): a
+#: file of a few hundred bytes whose aliases nest ("billion laughs") would otherwise take gigabytes.
+MAX_NODES = 100_000
+MAX_DEPTH = 64
+#: The largest YAML file read (bytes); protocols, forms and specs are a few kilobytes.
+MAX_BYTES = 2_000_000
 
 
 class StrictModel(BaseModel):
@@ -33,9 +40,15 @@ def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict:
     lines: dict = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
+        if not isinstance(key, (str, int, float, bool)) and key is not None:
+            kind = "list" if isinstance(key, list) else "mapping" if isinstance(key, dict) else "value"
+            raise UserInputError(
+                f"a mapping key must be a plain value, found a {kind}",
+                line=key_node.start_mark.line + 1,
+            )
         if key in mapping:
             raise UserInputError(
-                f"duplicate key {key!r}", line=key_node.start_mark.line + 1, key=str(key)
+                f"duplicate key {echo(key)}", line=key_node.start_mark.line + 1, key=str(key)
             )
         mapping[key] = loader.construct_object(value_node, deep=True)
         lines[key] = key_node.start_mark.line + 1
@@ -64,6 +77,57 @@ class _LocatedList(list):
 
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
+
+
+def _check_size(root: yaml.Node) -> None:
+    """Refuse a node graph that expands past :data:`MAX_NODES` or nests deeper than :data:`MAX_DEPTH`.
+
+    Aliases share nodes, so each node's expanded size is computed once (memoised, iteratively):
+    the check costs the file's size, not the expansion's.
+    """
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, int, bool]] = [(root, 1, False)]
+    while stack:
+        node, depth, children_done = stack.pop()
+        if id(node) in sizes:
+            continue
+        if depth > MAX_DEPTH:
+            raise UserInputError(f"nested deeper than {MAX_DEPTH} levels",
+                                 line=node.start_mark.line + 1)
+        children = _children(node)
+        if not children_done:
+            stack.append((node, depth, True))
+            stack.extend((child, depth + 1, False) for child in children if id(child) not in sizes)
+            continue
+        size = 1 + sum(sizes.get(id(child), 1) for child in children)
+        if size > MAX_NODES:
+            raise UserInputError(
+                f"more than {MAX_NODES} values once its aliases are expanded "
+                "(an alias bomb?); expected a small configuration file",
+                line=node.start_mark.line + 1,
+            )
+        sizes[id(node)] = size
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _parse(text: str) -> Any:
+    """Compose, check the size of, then construct one YAML document (None when empty)."""
+    loader = _LineLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_size(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
 
 
 def _plain(value: Any) -> Any:
@@ -101,11 +165,23 @@ def read_yaml(path: str | Path) -> Any:
     if path.is_dir():
         raise UserInputError("is a directory, expected a YAML file", path=path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UserInputError(f"cannot read: {exc}", path=path) from None
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise UserInputError(f"is {size} bytes, more than the {MAX_BYTES} a YAML file may have",
+                                 path=path)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise UserInputError(f"cannot read: {exc.strerror or exc}", path=path) from None
+    if b"\0" in data:
+        raise UserInputError("is a binary file, expected YAML text", path=path)
     try:
-        document = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - SafeLoader subclass
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserInputError(f"is not UTF-8 text (byte {exc.start}), expected YAML", path=path) from None
+    try:
+        document = _parse(text)  # a SafeLoader subclass: no tags that build objects
+    except RecursionError:
+        raise UserInputError(f"nested deeper than {MAX_DEPTH} levels", path=path) from None
     except UserInputError as exc:
         raise UserInputError(exc.message, path=path, line=exc.line, key=exc.key) from None
     except yaml.YAMLError as exc:
@@ -139,7 +215,7 @@ def validate_document(document: Any, model: type[M], path: str | Path) -> M:
         elif error["type"] == "missing":
             message = "missing required key"
         elif "input" in error and error["type"] not in ("value_error",):
-            message = f"{message} (got {error['input']!r})"
+            message = f"{message} (got {echo(error['input'])})"
         raise UserInputError(
             message, path=path, line=_line_of(document, loc), key=key
         ) from None

@@ -7,6 +7,43 @@ status 2, without a traceback. Code below the CLI raises it; it never calls ``sy
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
+
+#: Most characters of a value an error message echoes (a 10 MB value must not become the message).
+ECHO_LIMIT = 200
+# Caps of the key and of the whole message: a last guard for text built without :func:`echo`.
+_KEY_LIMIT = 120
+_MESSAGE_LIMIT = 300
+
+
+def shorten(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` cut to about ``limit`` characters, saying how long it was.
+
+    Examples
+    --------
+    >>> shorten("abc")
+    'abc'
+    >>> shorten("x" * 1000, 10)
+    'xxxxxxxxxx... (1000 characters)'
+    """
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def echo(value: Any, limit: int = ECHO_LIMIT) -> str:
+    """``repr(value)`` for an error message, at most about ``limit`` characters.
+
+    Examples
+    --------
+    >>> echo("P01")
+    "'P01'"
+    >>> echo(list(range(100)), 12)
+    '[0, 1, 2, 3,... (390 characters)'
+    """
+    if isinstance(value, str) and len(value) > limit:  # the repr of a huge string is never built
+        return f"{value[:limit]!r}... ({len(value)} characters)"
+    return shorten(repr(value), limit)
 
 
 class UserInputError(Exception):
@@ -42,7 +79,8 @@ class UserInputError(Exception):
         where = ""
         if self.path is not None:
             where = self.path if self.line is None else f"{self.path}:{self.line}"
-        parts = [p for p in (where, self.key) if p]
+        key = None if self.key is None else shorten(" ".join(self.key.split()), _KEY_LIMIT)
+        parts = [p for p in (where, key) if p]
         prefix = ": ".join(parts)
-        text = " ".join(self.message.split())
+        text = shorten(" ".join(self.message.split()), _MESSAGE_LIMIT)
         return f"{prefix}: {text}" if prefix else text
