@@ -6,11 +6,14 @@ mappings): :func:`load_yaml_model`. Errors are :class:`~hitl_study.errors.UserIn
 
 from __future__ import annotations
 
+import inspect
+import typing
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, TypeAdapter, ValidationError
 
 from hitl_study.errors import UserInputError, echo
 
@@ -241,3 +244,64 @@ def load_yaml_model(path: str | Path, model: type[M]) -> M:
         Missing file, empty file, bad YAML, or a schema violation, with file, line and key.
     """
     return validate_document(read_yaml(path), model, path)
+
+
+# Parameters given to a factory from YAML: exact types (no "3" for 3, no true for 1.0), finite numbers.
+_PARAM_CONFIG = ConfigDict(strict=True, allow_inf_nan=False)
+
+
+def factory_parameters(factory: Callable) -> dict[str, Any]:
+    """Keyword parameters of ``factory`` -> their annotations (``Any`` where none).
+
+    A class's are its ``__init__``'s, followed through ``**kwargs`` into its bases' (a task that
+    passes ``**kwargs`` on to :class:`~hitl_study.sim.tasks.base.Task`).
+    """
+    if isinstance(factory, type):
+        functions = [vars(c)["__init__"] for c in factory.__mro__
+                     if c is not object and "__init__" in vars(c)]
+    else:
+        functions = [factory]
+    found: dict[str, Any] = {}
+    for function in functions:
+        hints = typing.get_type_hints(function, include_extras=True)
+        open_ended = False
+        for name, parameter in inspect.signature(function).parameters.items():
+            if parameter.kind is inspect.Parameter.VAR_KEYWORD:
+                open_ended = True
+            elif name != "self" and parameter.kind is not inspect.Parameter.VAR_POSITIONAL:
+                found.setdefault(name, hints.get(name, Any))
+        if not open_ended:
+            break
+    return found
+
+
+def check_parameters(factory: Callable, params: Mapping[str, Any], what: str) -> None:
+    """Check ``params`` against ``factory``'s typed signature before calling it.
+
+    Parameters
+    ----------
+    factory : callable
+        A registered component's factory (a task class).
+    params : mapping
+        Keyword arguments from a YAML file.
+    what : str
+        Names the component in messages (``"task 'unstack'"``).
+
+    Raises
+    ------
+    UserInputError
+        An unknown parameter, or a value of the wrong type or out of the annotation's bounds
+        (``typing.Annotated`` with ``pydantic.Field``); ``key`` is the parameter's name.
+    """
+    known = factory_parameters(factory)
+    for key, value in params.items():
+        if key not in known:
+            raise UserInputError(
+                f"unknown parameter {echo(key)} for {what} (known: {', '.join(sorted(known)) or 'none'})",
+                key=str(key))
+        try:
+            TypeAdapter(known[key], config=_PARAM_CONFIG).validate_python(value)
+        except ValidationError as exc:
+            message = exc.errors()[0]["msg"]
+            raise UserInputError(f"parameter {key!r} = {echo(value)} of {what}: {message}",
+                                 key=str(key)) from None

@@ -34,7 +34,8 @@ def run(out: Path = Path("demo_output")) -> int:
 
     tasks = ",".join(t.task for t in load_protocol(PROTOCOL).protocol.tasks)
     steps = [
-        ["protocol", "validate", str(PROTOCOL)],
+        # the policies are trained below; `simulate` then checks the protocol with them
+        ["protocol", "validate", "--skip-checkpoints", str(PROTOCOL)],
         ["protocol", "orders", str(PROTOCOL), "--participants", str(PARTICIPANTS)],
         ["train-all", "--tasks", tasks, "--out", str(ROOT / "policies"), *DEMO_TRAINING],
         ["simulate", str(PROTOCOL), "--participants", str(PARTICIPANTS), "--data", str(data),

@@ -2,17 +2,35 @@
 
 One :class:`Registry` per kind of component. Built-in components register with a decorator when
 their module is imported; third-party packages register through a ``hitl_study.<kind>`` entry-point
-group, loaded lazily on the first lookup.
+group, loaded lazily on the first lookup. Installing a package is the user's act of trust; a YAML
+file only names what is registered. A plugin that fails to load, or that registers something of
+the wrong kind, is left out with one warning line on stderr: it never breaks other commands.
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterator
 from importlib import import_module
 from importlib.metadata import entry_points
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 T = TypeVar("T")
+
+
+def _callable(obj: Any) -> bool:
+    return callable(obj)
+
+
+def _controller_class(obj: Any) -> bool:
+    # duck-typed: this module sits below the controllers and cannot import their base class
+    return isinstance(obj, type) and hasattr(obj, "config_class") and hasattr(obj, "step")
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (a broken plugin; the command goes on)."""
+    text = " ".join(message.split())
+    sys.stderr.write(f"warning: {text[:300]}\n")
 
 
 class Registry(Generic[T]):
@@ -26,6 +44,8 @@ class Registry(Generic[T]):
         Entry-point group scanned for plugins (``"hitl_study.controllers"``).
     builtin_modules : sequence of str
         Modules imported on first lookup so their decorators run.
+    accepts : callable, optional
+        ``obj -> bool``: whether an entry point's object is of this kind (default: callable).
 
     Examples
     --------
@@ -42,10 +62,12 @@ class Registry(Generic[T]):
         kind: str,
         entry_point_group: str | None = None,
         builtin_modules: tuple[str, ...] = (),
+        accepts: Callable[[Any], bool] = _callable,
     ) -> None:
         self.kind = kind
         self.entry_point_group = entry_point_group
         self.builtin_modules = builtin_modules
+        self.accepts = accepts
         self._items: dict[str, T] = {}
         self._loaded = False
 
@@ -78,7 +100,19 @@ class Registry(Generic[T]):
         if self.entry_point_group:
             for ep in entry_points(group=self.entry_point_group):
                 if ep.name not in self._items:
-                    self._items[ep.name] = ep.load()
+                    self._load_plugin(ep)
+
+    def _load_plugin(self, ep: Any) -> None:
+        where = f"plugin {ep.name!r} ({ep.value}, entry point group {self.entry_point_group})"
+        try:
+            obj = ep.load()
+        except (Exception, SystemExit) as exc:  # a plugin's own bug must not stop the command
+            warn(f"{where} failed to load and is left out: {type(exc).__name__}: {exc}")
+            return
+        if not self.accepts(obj):
+            warn(f"{where} is a {type(obj).__name__}, not a {self.kind}; left out")
+            return
+        self._items[ep.name] = obj
 
     def get(self, name: str) -> T:
         """Return the object registered as ``name``; ``KeyError`` naming the known ones otherwise."""
@@ -103,7 +137,10 @@ class Registry(Generic[T]):
 
 
 CONTROLLERS: Registry = Registry(
-    "controller", "hitl_study.controllers", ("hitl_study.control",)
+    "controller", "hitl_study.controllers", ("hitl_study.control",), _controller_class
 )
 TASKS: Registry = Registry("task", "hitl_study.tasks", ("hitl_study.sim.tasks",))
 FORMS: Registry = Registry("form", "hitl_study.forms", ("hitl_study.surveys",))
+SOURCES: Registry = Registry(
+    "orientation source", "hitl_study.sources", ("hitl_study.control.sources",)
+)

@@ -22,9 +22,9 @@ def simulate(
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
     from hitl_study.operators.simulation import simulate_study
-    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.preflight import validate_protocol
 
-    load_protocol(protocol)  # bad input fails here, before any worker starts
+    validate_protocol(protocol)  # bad input fails here, before any worker or store starts
     sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
     console = Console(stderr=True)
     for s in sessions:

@@ -20,12 +20,16 @@ DATA_OPTION = typer.Option(..., "--data", help="Study data directory (created wh
 
 
 @protocol_app.command("validate")
-def protocol_validate(files: list[Path] = typer.Argument(..., help="Protocol YAML files.")) -> None:
-    """Validate protocol files: schema, and every controller, task and form name."""
-    from hitl_study.study.protocol import load_protocol
+def protocol_validate(
+    files: list[Path] = typer.Argument(..., help="Protocol YAML files."),
+    skip_checkpoints: bool = typer.Option(
+        False, "--skip-checkpoints", help="Do not read the policy checkpoints (not trained yet)."),
+) -> None:
+    """Validate protocol files: schema, names, every parameter, form and checkpoint."""
+    from hitl_study.study.preflight import validate_protocol
 
     for path in files:
-        loaded = load_protocol(path)
+        loaded = validate_protocol(path, checkpoints=not skip_checkpoints)
         p = loaded.protocol
         typer.echo(
             f"{path}: ok ({p.study}: {len(p.methods)} methods x {len(p.tasks)} tasks x "
@@ -84,7 +88,8 @@ def run(
     single keys: s success, f failure, r required reset, q requested reset, p pause/resume,
     k skip familiarization, a abort; forms are answered here (docs/simulated_participants.md).
     """
-    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.participant_id import check_participant_id
+    from hitl_study.study.preflight import validate_protocol
     from hitl_study.study.runner import run_session
     from hitl_study.study.standin import StandInApparatus, StandInRespondent
     from hitl_study.study.store import Store
@@ -93,7 +98,9 @@ def run(
         raise UserInputError(f"--input {input_!r}: expected keyboard, gamepad or standin")
     if input_ == "keyboard" and not gui:
         raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
-    loaded = load_protocol(protocol)
+    loaded = validate_protocol(protocol)  # everything checked before the store is opened
+    participant = check_participant_id(participant, loaded.protocol.participant_id_pattern,
+                                       warn=lambda line: typer.echo(f"warning: {line}", err=True))
     console = Console(stderr=True)
     experimenter = None
     if input_ == "standin":

@@ -26,7 +26,7 @@ from hitl_study.devices.base import (
     BUTTON_MODE,
     DeviceState,
 )
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 from hitl_study.registry import CONTROLLERS
 from hitl_study.sim.state import RobotState, TwistCommand
 
@@ -54,13 +54,17 @@ def param(default: Any, help: str, *, ge: float | None = None, gt: float | None 
     return field(default=default, metadata=meta)
 
 
+def _bad(name: str, value: Any, expected: str) -> UserInputError:
+    return UserInputError(f"controller parameter {name!r} = {echo(value)}: {expected}", key=name)
+
+
 def _check_bounds(name: str, value: float, meta: typing.Mapping) -> None:
     checks = (("ge", lambda v, b: v >= b, ">="), ("gt", lambda v, b: v > b, ">"),
               ("le", lambda v, b: v <= b, "<="), ("lt", lambda v, b: v < b, "<"))
     for key, ok, sign in checks:
         bound = meta.get(key)
         if bound is not None and not ok(value, bound):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected {sign} {bound}")
+            raise _bad(name, value, f"expected {sign} {bound}")
 
 
 def _coerce(name: str, value: Any, kind: Any) -> Any:
@@ -74,30 +78,28 @@ def _coerce(name: str, value: Any, kind: Any) -> Any:
         origin = typing.get_origin(kind)
     if kind is bool:
         if not isinstance(value, bool):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected true/false")
+            raise _bad(name, value, "expected true/false")
         return value
     if kind in (float, int):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected a number")
+            raise _bad(name, value, "expected a number")
         if kind is int and not float(value).is_integer():
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected an integer")
+            raise _bad(name, value, "expected an integer")
         if not math.isfinite(value):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected a finite number")
+            raise _bad(name, value, "expected a finite number")
         return kind(value)
     if kind is str:
         if not isinstance(value, str):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected a string")
+            raise _bad(name, value, "expected a string")
         return value
     if origin is tuple:
         args = typing.get_args(kind)
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-            raise UserInputError(f"controller parameter {name!r} = {value!r}: expected a list")
+            raise _bad(name, value, "expected a list")
         if len(args) == 2 and args[1] is Ellipsis:
             args = (args[0],) * len(value)
         if len(value) != len(args):
-            raise UserInputError(
-                f"controller parameter {name!r} = {list(value)!r}: expected {len(args)} values"
-            )
+            raise _bad(name, list(value), f"expected {len(args)} values")
         return tuple(_coerce(name, v, a) for v, a in zip(value, args))
     return value
 
@@ -275,6 +277,15 @@ class Controller(ABC):
     def close(self) -> None:
         """Release resources (background threads); the base has none."""
 
+    @classmethod
+    def check_resources(cls, config: ControllerConfig, tasks: Sequence[str]) -> None:
+        """Check what the controller loads besides its config for ``tasks`` (checkpoint files).
+
+        Called once before a session starts, so that a missing or broken file is refused before
+        anything is recorded; raises ``UserInputError`` (``key``: the parameter that names the
+        file). The base loads nothing.
+        """
+
     def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
         """Hook for controllers that read the simulated scene; the base reads nothing.
 
@@ -324,6 +335,21 @@ def make_controller(name: str, **params: Any) -> Controller:
     UserInputError
         Unknown controller name, unknown parameter, or a bad parameter value (named).
     """
+    cls, config = controller_config(name, params)
+    return cls(config)
+
+
+def controller_config(name: str, params: typing.Mapping[str, Any]) -> tuple[type[Controller], Any]:
+    """The controller class registered as ``name`` and its config built from ``params``.
+
+    Every parameter is checked here (name, type, range, cross-field rules), before a controller
+    exists: a protocol is checked with this before a session starts.
+
+    Raises
+    ------
+    UserInputError
+        Unknown controller or parameter, or a bad value; ``key`` is the parameter's name.
+    """
     try:
         cls = CONTROLLERS.get(name)
     except KeyError as exc:
@@ -333,10 +359,10 @@ def make_controller(name: str, **params: Any) -> Controller:
     for key in params:
         if key not in known:
             raise UserInputError(
-                f"unknown parameter {key!r} for controller {name!r} "
-                f"(known: {', '.join(sorted(known))})"
+                f"unknown parameter {echo(key)} for controller {name!r} "
+                f"(known: {', '.join(sorted(known))})", key=str(key)
             )
-    return cls(config_cls(**params))
+    return cls, config_cls(**params)
 
 
 def describe_controllers() -> list[dict[str, Any]]:

@@ -49,8 +49,8 @@ class PolicySharedConfig(OwnSourceConfig):
 
     checkpoint: str = param("", "policy checkpoint; empty: <policy_dir>/<method>_<task>.pt")
     policy_dir: str = param("policies", "folder of the default checkpoints (relative: cwd, then repo)")
-    policy_hz: float = param(10.0, "policy queries per second of simulated time", gt=0.0)
-    threads: int = param(1, "torch threads for inference (1 is fastest at batch 1)", ge=1)
+    policy_hz: float = param(10.0, "policy queries per second of simulated time", gt=0.0, le=1000.0)
+    threads: int = param(1, "torch threads for inference (1 is fastest at batch 1)", ge=1, le=256)
 
 
 def resolve_checkpoint(config: PolicySharedConfig, method: str, task: str) -> Path:
@@ -228,6 +228,23 @@ class PolicySharedController(SharedOrientationController):
 
     config_class = PolicySharedConfig
     method: ClassVar[str] = ""
+
+    @classmethod
+    def check_resources(cls, config: PolicySharedConfig, tasks: Any) -> None:
+        """Resolve and read the checkpoint of every task: present, a readable checkpoint of a
+        format this code reads, and a policy of this controller's method."""
+        from hitl_study.policy.checkpoint import load_checkpoint
+
+        key = "checkpoint" if config.checkpoint else "policy_dir"
+        for task in dict.fromkeys(tasks):
+            try:
+                path = resolve_checkpoint(config, cls.method, task)
+                method = load_checkpoint(path)["config"].get("method")
+            except UserInputError as exc:
+                raise UserInputError(exc.one_line(), key=key) from None
+            if method != cls.method:
+                raise UserInputError(f"{path}: a {method} policy; controller {cls.method} needs a "
+                                     f"{cls.method} one", key=key)
 
     def __init__(self, config: PolicySharedConfig | None = None) -> None:
         self.policy_source = PolicySource(self.method)

@@ -33,7 +33,13 @@ from hitl_study.control.base import (
     gripper_command,
     param,
 )
-from hitl_study.control.sources import AsyncTargets, OrientationSource, resolve_source, timed_target
+from hitl_study.control.sources import (
+    AsyncTargets,
+    OrientationSource,
+    check_source_name,
+    resolve_source,
+    timed_target,
+)
 from hitl_study.devices.base import (
     AXIS_RX,
     AXIS_RY,
@@ -112,7 +118,7 @@ class SharedOrientationConfig(ControllerConfig):
     asynchronous: bool = param(
         False, "run the source in a background thread, holding its last target")
     twist_z_scale: float = param(0.6, "factor on twist for linear z", ge=0.0, le=1.0)
-    source: str = param("hold", "'hold', 'fixed' or 'module:factory' returning an OrientationSource")
+    source: str = param("hold", "registered orientation source: 'hold', 'fixed' or a plugin's")
     target_quaternion: tuple[float, float, float, float] | None = param(
         None, "xyzw target of source 'fixed'")
 
@@ -120,7 +126,9 @@ class SharedOrientationConfig(ControllerConfig):
         q = self.target_quaternion
         if q is not None and not math.isclose(float(np.linalg.norm(q)), 1.0, abs_tol=1e-3):
             raise UserInputError(
-                f"controller parameter 'target_quaternion' = {list(q)!r}: expected a unit quaternion")
+                f"controller parameter 'target_quaternion' = {list(q)!r}: expected a unit quaternion",
+                key="target_quaternion")
+        check_source_name(self.source, q)
 
 
 @dataclass(frozen=True)
@@ -132,7 +140,8 @@ class OwnSourceConfig(SharedOrientationConfig):
         super().validate()
         if self.source != "hold" or self.target_quaternion is not None:
             raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
-                                 "this controller brings its own orientation source")
+                                 "this controller brings its own orientation source",
+                                 key="source" if self.source != "hold" else "target_quaternion")
 
 
 @CONTROLLERS.register("shared_orientation")
@@ -178,8 +187,7 @@ class SharedOrientationController(Controller):
         observation_fn: Callable[[RobotState], Any] | None = None,
     ) -> None:
         config = config if config is not None else SharedOrientationConfig()
-        self.source = source if source is not None else resolve_source(
-            config.source, config.target_quaternion)
+        self.source = source if source is not None else resolve_source(config)
         if not isinstance(self.source, OrientationSource):
             raise TypeError(f"{type(self.source).__name__} is not an OrientationSource")
         self.observation_fn = observation_fn

@@ -4,6 +4,10 @@ An :class:`OrientationSource` is anything with ``target(observation) -> 3x3 rota
 (``None``: no proposal this tick) and, optionally, a ``latency_s`` attribute reporting the duration
 of its last call (a policy that times its own inference). The diffusion policies plug in here; two
 simple sources ship for tests and baselines.
+
+A shared controller's ``source`` parameter names a factory in
+:data:`hitl_study.registry.SOURCES` (``hold``, ``fixed``, and plugins of the ``hitl_study.sources``
+entry-point group), never an importable path: a protocol file cannot run code (docs/control.md).
 """
 
 from __future__ import annotations
@@ -11,13 +15,13 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Sequence
-from importlib import import_module
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
+from hitl_study.registry import SOURCES
 from hitl_study.sim.state import RobotState
 
 
@@ -65,16 +69,41 @@ class HoldOrientation:
         return self.matrix
 
 
-def resolve_source(spec: str, quaternion: Sequence[float] | None = None) -> OrientationSource:
-    """Build an orientation source from its config name.
+@SOURCES.register("hold")
+def _hold(config: Any) -> HoldOrientation:
+    return HoldOrientation()
+
+
+@SOURCES.register("fixed")
+def _fixed(config: Any) -> FixedOrientation:
+    return FixedOrientation(config.target_quaternion)
+
+
+def check_source_name(name: str, quaternion: Sequence[float] | None) -> None:
+    """Refuse a ``source`` parameter that names no registered source (at config time).
+
+    Raises
+    ------
+    UserInputError
+        Unknown name (the known ones listed), or ``fixed`` without ``target_quaternion``.
+    """
+    if name not in SOURCES:
+        raise UserInputError(
+            f"controller parameter 'source' = {echo(name)}: expected a registered orientation "
+            f"source ({', '.join(SOURCES.names())}; plugins add more)", key="source")
+    if name == "fixed" and quaternion is None:
+        raise UserInputError("controller parameter 'target_quaternion' is needed by source 'fixed'",
+                             key="target_quaternion")
+
+
+def resolve_source(config: Any) -> OrientationSource:
+    """Build the orientation source a shared controller's config names.
 
     Parameters
     ----------
-    spec : str
-        ``"hold"`` (:class:`HoldOrientation`), ``"fixed"`` (:class:`FixedOrientation`, needs
-        ``quaternion``) or ``"package.module:factory"``: an importable callable returning a source.
-    quaternion : sequence of 4 float, optional
-        Target of the ``"fixed"`` source.
+    config : SharedOrientationConfig
+        ``config.source`` names a factory in :data:`~hitl_study.registry.SOURCES`; the factory is
+        called with the whole config (``fixed`` reads ``target_quaternion``).
 
     Returns
     -------
@@ -83,28 +112,13 @@ def resolve_source(spec: str, quaternion: Sequence[float] | None = None) -> Orie
     Raises
     ------
     UserInputError
-        Unknown name, import failure, or an object without ``target``.
+        Unknown name, or a factory that returned an object without ``target``.
     """
-    if spec == "hold":
-        return HoldOrientation()
-    if spec == "fixed":
-        if quaternion is None:
-            raise UserInputError("controller parameter 'target_quaternion' is needed by source 'fixed'")
-        return FixedOrientation(quaternion)
-    module_name, _, attr = spec.partition(":")
-    if not module_name or not attr:
-        raise UserInputError(
-            f"controller parameter 'source' = {spec!r}: expected 'hold', 'fixed' or 'module:factory'")
-    try:
-        factory = getattr(import_module(module_name), attr)
-    except (ImportError, AttributeError) as exc:
-        raise UserInputError(f"controller parameter 'source' = {spec!r}: cannot import ({exc})") from None
-    # a class or factory function is called; an object with target() is used as it is
-    is_factory = isinstance(factory, type) or (callable(factory) and not hasattr(factory, "target"))
-    source = factory() if is_factory else factory
+    check_source_name(config.source, config.target_quaternion)
+    source = SOURCES.get(config.source)(config)
     if not isinstance(source, OrientationSource):
-        raise UserInputError(
-            f"controller parameter 'source' = {spec!r}: {type(source).__name__} has no target()")
+        raise UserInputError(f"orientation source {config.source!r} built a "
+                             f"{type(source).__name__}, which has no target()", key="source")
     return source
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import torch
 
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 from hitl_study.policy.modeling import DiffusionPolicy
 from hitl_study.policy.presets import config_from_dict
 
@@ -37,19 +37,32 @@ def save_checkpoint(path: str | Path, payload: dict) -> Path:
 
 
 def load_checkpoint(path: str | Path) -> dict:
-    """Read a checkpoint dict; ``UserInputError`` if missing, unreadable or not a policy checkpoint."""
+    """Read a checkpoint dict; ``UserInputError`` if missing, unreadable or not a policy checkpoint.
+
+    Checked here: the format name, an integer ``format_version`` this code reads (1 ..
+    :data:`FORMAT_VERSION`), and a ``config`` (a valid policy config) and ``model`` (a state dict).
+    """
     path = Path(path)
     if not path.is_file():
-        raise UserInputError("no such checkpoint file", path=path)
+        raise UserInputError("no such checkpoint file" if not path.is_dir() else
+                             "is a directory, expected a checkpoint file", path=path)
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many kinds for a corrupt or foreign file
         raise UserInputError(f"cannot read as a checkpoint ({type(exc).__name__})", path=path) from None
     if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
         raise UserInputError("not a hitl_study policy checkpoint", path=path)
-    if int(data.get("format_version", 0)) > FORMAT_VERSION:
-        raise UserInputError(f"checkpoint format {data['format_version']} is newer than {FORMAT_VERSION}",
-                             path=path)
+    version = data.get("format_version")
+    if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= FORMAT_VERSION:
+        raise UserInputError(f"checkpoint format_version {echo(version)}: this version of hitl_study "
+                             f"reads 1 to {FORMAT_VERSION}", path=path, key="format_version")
+    if not isinstance(data.get("config"), dict) or not isinstance(data.get("model"), dict):
+        raise UserInputError("checkpoint lacks its policy config or model weights", path=path)
+    try:
+        config_from_dict(data["config"])
+    except UserInputError as exc:
+        raise UserInputError(f"checkpoint config: {exc.message}", path=path,
+                             key=None if exc.key is None else f"config.{exc.key}") from None
     return data
 
 
@@ -73,4 +86,9 @@ def load_policy(path: str | Path) -> DiffusionPolicy:
     DiffusionPolicy
         In eval mode; ``policy.config`` is the checkpoint's config.
     """
-    return policy_from_checkpoint(load_checkpoint(path))
+    data = load_checkpoint(path)
+    try:
+        return policy_from_checkpoint(data)
+    except (RuntimeError, KeyError, ValueError, TypeError) as exc:  # weights that do not fit
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise UserInputError(f"checkpoint weights do not fit its config ({first})", path=path) from None

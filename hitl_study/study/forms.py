@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from hitl_study.study.apparatus import BlockExperience, Respondent
+from hitl_study.study.protocol import form_source
 from hitl_study.study.store import SessionRow, Store
 from hitl_study.surveys import StoredAnswer, expand_items, item_score, load_form, score_form
 from hitl_study.surveys.terminal import FormInterrupted
@@ -57,14 +58,6 @@ class StoreAnswerSink:
         return self.store.form_completed(self.form_id)
 
 
-def _resolve(name: str, base_dir: Path | None) -> str:
-    if base_dir is not None and Path(name).suffix in (".yaml", ".yml"):
-        candidate = base_dir / name
-        if candidate.exists():
-            return str(candidate)
-    return name
-
-
 def give_form(
     store: Store,
     session: SessionRow,
@@ -80,7 +73,7 @@ def give_form(
     The presentation seed is derived from the session seed and the block, so it is the same on
     resume and differs between blocks.
     """
-    form = load_form(_resolve(ref.form, base_dir))
+    form = load_form(form_source(ref.form, base_dir))
     seed = zlib.crc32(f"{session.seed}/{method}/{task}/{ref.form}".encode())
     items = expand_items(form, dict(ref.options), seed)
     presentation = {"options": dict(ref.options), "seed": seed,

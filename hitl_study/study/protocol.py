@@ -8,11 +8,12 @@ task and form name against its registry, with errors that name the file, line an
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, Strict, field_validator, model_validator
 
 from hitl_study.config import StrictModel, _line_of, read_yaml, validate_document
 from hitl_study.constants import ALL_TASKS
@@ -22,6 +23,21 @@ from hitl_study.registry import CONTROLLERS, FORMS, TASKS
 BLOCK_ORDERS = ("method-major", "task-major")
 SCHEMES = ("balanced-latin-square", "random", "fixed")
 
+#: Seeds are non-negative and fit the 32 bits numpy's legacy seeding and SQLite both take.
+MAX_SEED = 2**32 - 1
+#: The default ``participant_id_pattern``: pseudonyms such as ``P01`` (docs/study.md).
+DEFAULT_PARTICIPANT_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+
+# Numbers from YAML: no strings or booleans for numbers, no infinities, sane ranges (a trial of
+# ``.inf`` seconds, or ``control_hz: 1e-300``, would never end).
+Seed = Annotated[int, Strict(), Field(ge=0, le=MAX_SEED)]
+Name = Annotated[str, Field(min_length=1, max_length=128)]
+
+
+def _finite(default: float, *, gt: float | None = None, ge: float | None = None,
+             le: float) -> Any:
+    return Field(default, gt=gt, ge=ge, le=le, allow_inf_nan=False, strict=True)
+
 
 class MethodSpec(StrictModel):
     """One control method: a registered controller and its parameters.
@@ -30,9 +46,9 @@ class MethodSpec(StrictModel):
     controller can appear twice with different parameters under two names.
     """
 
-    controller: str
-    name: str | None = None
-    label: str | None = None
+    controller: Name
+    name: Name | None = None
+    label: Name | None = None
     params: dict[str, Any] = Field(default_factory=dict)
 
     @property
@@ -47,11 +63,11 @@ class TaskSpec(StrictModel):
     scene up identically for everyone); when omitted, trial ``k`` (1-based) uses seed ``k - 1``.
     """
 
-    task: str
-    name: str | None = None
-    label: str | None = None
+    task: Name
+    name: Name | None = None
+    label: Name | None = None
     params: dict[str, Any] = Field(default_factory=dict)
-    seeds: list[int] | None = None
+    seeds: list[Seed] | None = Field(None, min_length=1, max_length=1000)
 
     @property
     def id(self) -> str:
@@ -61,7 +77,7 @@ class TaskSpec(StrictModel):
 class FormRef(StrictModel):
     """A form given at a point of the session, with its options (``weighted: true`` for TLX)."""
 
-    form: str
+    form: Annotated[str, Field(min_length=1, max_length=1000)]
     options: dict[str, Any] = Field(default_factory=dict)
 
 
@@ -80,7 +96,7 @@ class FormSchedule(StrictModel):
 
 class Counterbalancing(StrictModel):
     scheme: Literal["balanced-latin-square", "random", "fixed"] = "balanced-latin-square"
-    seed: int = 0
+    seed: Seed = 0
 
 
 class Protocol(StrictModel):
@@ -108,20 +124,36 @@ class Protocol(StrictModel):
         Order of methods across participants.
     control_hz : float
         Control rate of the trial loop; completion time is counted in control ticks.
+    seed : int
+        Seeds every session's draws together with the participant id.
+    participant_id_pattern : str
+        Regular expression every participant id must match in full (after NFKC normalisation;
+        at most 64 characters in any case).
     """
 
-    study: str = Field(min_length=1)
-    description: str = ""
-    methods: list[MethodSpec] = Field(min_length=1)
-    tasks: list[TaskSpec] = Field(min_length=1)
-    trials_per_block: int = Field(3, ge=1)
-    familiarization_s: float = Field(60.0, ge=0)
-    trial_timeout_s: float = Field(180.0, gt=0)
+    study: Name
+    description: Annotated[str, Field(max_length=10_000)] = ""
+    methods: list[MethodSpec] = Field(min_length=1, max_length=16)
+    tasks: list[TaskSpec] = Field(min_length=1, max_length=32)
+    trials_per_block: int = Field(3, ge=1, le=1000, strict=True)
+    familiarization_s: float = _finite(60.0, ge=0, le=3600)
+    trial_timeout_s: float = _finite(180.0, gt=0, le=3600)
     block_order: Literal["method-major", "task-major"] = "method-major"
     forms: FormSchedule = Field(default_factory=FormSchedule)
     counterbalancing: Counterbalancing = Field(default_factory=Counterbalancing)
-    control_hz: float = Field(30.0, gt=0)
-    seed: int = 0
+    control_hz: float = _finite(30.0, ge=1, le=1000)
+    seed: Seed = 0
+    participant_id_pattern: Annotated[str, Field(min_length=1, max_length=500)] = (
+        DEFAULT_PARTICIPANT_ID_PATTERN)
+
+    @field_validator("participant_id_pattern")
+    @classmethod
+    def _compiles(cls, pattern: str) -> str:
+        try:
+            re.compile(pattern)
+        except re.error as exc:
+            raise ValueError(f"not a regular expression ({exc})") from None
+        return pattern
 
     @model_validator(mode="after")
     def _check_ids(self) -> "Protocol":
@@ -159,6 +191,19 @@ class LoadedProtocol:
     sha256: str
 
 
+def form_source(name: str, base_dir: Path | None) -> str:
+    """What :func:`~hitl_study.surveys.load_form` takes for a protocol's form ``name``.
+
+    A YAML file name is looked up in the protocol's folder ``base_dir`` first, then as given; any
+    other name is a registered form's.
+    """
+    if base_dir is not None and Path(name).suffix in (".yaml", ".yml"):
+        candidate = base_dir / name
+        if candidate.exists():
+            return str(candidate)
+    return name
+
+
 def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
     checks = []
     for i, method in enumerate(protocol.methods):
@@ -172,7 +217,7 @@ def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
         if name in registry:
             continue
         if registry is FORMS and Path(name).suffix in (".yaml", ".yml"):
-            if (path.parent / name).exists() or Path(name).exists():
+            if Path(form_source(name, path.parent)).exists():
                 continue
         known = ", ".join(registry.names()) or "none registered"
         raise UserInputError(
@@ -183,8 +228,22 @@ def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
         )
 
 
+def read_protocol(path: str | Path, check_names: bool = True) -> tuple[Any, LoadedProtocol]:
+    """:func:`load_protocol`, also returning the located YAML document (for errors' lines)."""
+    path = Path(path)
+    document = read_yaml(path)
+    protocol = validate_document(document, Protocol, path)
+    if check_names:
+        _check_names(document, protocol, path)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    return document, LoadedProtocol(protocol=protocol, path=path.resolve(), sha256=digest)
+
+
 def load_protocol(path: str | Path, check_names: bool = True) -> LoadedProtocol:
-    """Read and validate a protocol YAML file.
+    """Read and validate a protocol YAML file (schema and names).
+
+    Commands check a protocol once, fully, with
+    :func:`hitl_study.study.preflight.validate_protocol`; this reads a checked one again.
 
     Parameters
     ----------
@@ -203,10 +262,4 @@ def load_protocol(path: str | Path, check_names: bool = True) -> LoadedProtocol:
     UserInputError
         With file, line and key for any schema violation or unknown name.
     """
-    path = Path(path)
-    document = read_yaml(path)
-    protocol = validate_document(document, Protocol, path)
-    if check_names:
-        _check_names(document, protocol, path)
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    return LoadedProtocol(protocol=protocol, path=path.resolve(), sha256=digest)
+    return read_protocol(path, check_names)[1]

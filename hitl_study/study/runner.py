@@ -26,6 +26,7 @@ from hitl_study.study.apparatus import (
 )
 from hitl_study.study.counterbalance import balanced_latin_square, method_order, next_slot
 from hitl_study.study.forms import FormInterruptedError, give_form
+from hitl_study.study.participant_id import check_participant_id
 from hitl_study.study.protocol import LoadedProtocol, Protocol
 from hitl_study.study.provenance import session_provenance
 from hitl_study.study.store import SessionRow, Store
@@ -105,10 +106,7 @@ def register(
         ``resume`` is true and there is nothing to resume.
     """
     protocol = loaded.protocol
-    if not participant or not participant.replace("-", "").replace("_", "").isalnum():
-        raise UserInputError(
-            f"participant id {participant!r}: use a pseudonymous id of letters, digits, '-' or '_'"
-        )
+    check_participant_id(participant, protocol.participant_id_pattern)  # the CLI normalised it
     study = store.get_meta("study")
     if study is None:
         store.set_meta("study", protocol.study)

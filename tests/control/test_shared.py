@@ -18,7 +18,8 @@ from hitl_study.control import (
     orientation_error,
     orientation_law,
 )
-from hitl_study.control.sources import FixedOrientation, resolve_source
+from hitl_study.control.sources import FixedOrientation
+from hitl_study.registry import SOURCES
 from hitl_study.devices.base import DeviceState
 from hitl_study.errors import UserInputError
 
@@ -197,11 +198,15 @@ def test_sources_by_name(state_at):
     turned = start * Rotation.from_euler("x", 5, degrees=True)
     omega = hold.step(DeviceState.idle(), state_at(turned)).angular
     np.testing.assert_allclose(omega, [-K * math.radians(5), 0, 0], atol=1e-9)
-    plugin = make_controller("shared_orientation",
-                             source="hitl_study.control.sources:HoldOrientation")
-    assert type(plugin.source).__name__ == "HoldOrientation"
-    for spec, message in [("nonsense", "expected 'hold', 'fixed'"),
-                          ("no_such_module_xyz:f", "cannot import"),
-                          ("math:pi", "has no target()")]:
-        with pytest.raises(UserInputError, match=message):
-            resolve_source(spec)
+    # a source comes from the SOURCES registry only: a module path in a protocol runs no code
+    for spec in ("nonsense", "hitl_study.control.sources:HoldOrientation", "os:abort"):
+        with pytest.raises(UserInputError, match="expected a registered orientation source"):
+            make_controller("shared_orientation", source=spec)
+    SOURCES.add("test_not_a_source", lambda config: 3.14)
+    try:
+        with pytest.raises(UserInputError, match="float, which has no target()"):
+            make_controller("shared_orientation", source="test_not_a_source")
+    finally:
+        SOURCES.remove("test_not_a_source")
+    fixed = make_controller("shared_orientation", source="fixed", target_quaternion=[0, 0, 0, 1])
+    np.testing.assert_allclose(fixed.source.matrix, np.eye(3))

@@ -11,7 +11,8 @@ PROTOCOL = Path(__file__).resolve().parents[2] / "protocols" / "four_methods.yam
 
 
 def test_four_methods_protocol_validates_and_orders_a_4_row_square(capsys):
-    assert main(["protocol", "validate", str(PROTOCOL)]) == 0
+    # the policies are not trained here: the checkpoints are checked in tests/corpus
+    assert main(["protocol", "validate", "--skip-checkpoints", str(PROTOCOL)]) == 0
     assert "4 methods x 3 tasks x 3 trials" in capsys.readouterr().out
     assert main(["protocol", "orders", str(PROTOCOL), "--participants", "8"]) == 0
     out = capsys.readouterr().out

@@ -13,12 +13,17 @@ TEST_TASKS = ("core_reach", "core_place")
 
 
 def _register() -> None:
+    # real components under names of their own: a protocol is checked against them (params,
+    # signature) before a session; the stand-in apparatus never builds them
+    from hitl_study.control import CartesianController
+    from hitl_study.sim.tasks.unstack import Unstack
+
     for name in TEST_CONTROLLERS:
         if name not in CONTROLLERS:
-            CONTROLLERS.add(name, object())
+            CONTROLLERS.add(name, CartesianController)
     for name in TEST_TASKS:
         if name not in TASKS:
-            TASKS.add(name, object())
+            TASKS.add(name, Unstack)
 
 
 @pytest.fixture(autouse=True)

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 import numpy as np
 import pybullet as p
+from pydantic import Field
 from scipy.spatial.transform import Rotation
 
 from hitl_study.sim import quaternions
@@ -218,7 +219,9 @@ class Task(ABC):
     upright: ClassVar[tuple[str, ...]] = ()
     prompts: ClassVar[dict[str, str]] = {}
 
-    def __init__(self, reset_on_drop: bool = True, stuck_after_s: float = 2.0) -> None:
+    # bounds in the annotations: a protocol's task params are checked against them before a session
+    def __init__(self, reset_on_drop: bool = True,
+                 stuck_after_s: Annotated[float, Field(gt=0, le=600)] = 2.0) -> None:
         self.reset_on_drop = reset_on_drop
         self.stuck_after_s = stuck_after_s
         self.world: World | None = None

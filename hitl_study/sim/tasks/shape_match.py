@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
+from pydantic import Field
 from scipy.spatial.transform import Rotation
 
 from hitl_study.registry import TASKS
@@ -53,7 +56,8 @@ class ShapeMatch(Task):
     upright = ("shape box",)
     prompts = {"cross": "red cross-shaped block", "shape box": "blue shape-sorter box"}
 
-    def __init__(self, orientation_tolerance_deg: float = 4.0, **kwargs) -> None:
+    def __init__(self, orientation_tolerance_deg: Annotated[float, Field(gt=0, le=90)] = 4.0,
+                 **kwargs) -> None:
         super().__init__(**kwargs)
         self.orientation_tolerance_deg = orientation_tolerance_deg
 

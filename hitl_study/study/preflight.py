@@ -1,0 +1,96 @@
+"""Check a protocol completely before a session exists: the one check ``protocol validate``,
+``run`` and ``simulate`` make at the edge.
+
+:func:`~hitl_study.study.protocol.load_protocol` checks the schema and the names. This module also
+builds what a session would build later, so that nothing fails once data is being recorded:
+
+- every method's controller config, with all its parameters (name, type, range, cross-field rules);
+- every task's parameters, against the task's typed signature;
+- every form (a form file named by path is read and checked) and its options;
+- the files a controller loads (the checkpoints of the policy methods, for each task).
+
+Errors name the protocol file, the line and the key (docs/study.md, "Checks before a session").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from hitl_study.config import _line_of, check_parameters
+from hitl_study.errors import UserInputError
+from hitl_study.registry import TASKS
+from hitl_study.study.protocol import LoadedProtocol, Protocol, form_source, read_protocol
+
+
+def _at(exc: UserInputError, document: Any, path: Path, loc: tuple) -> UserInputError:
+    """``exc`` (raised without a place) placed in the protocol: ``loc`` plus the error's own key."""
+    if exc.key is not None:
+        loc = loc + (exc.key,)
+    line = _line_of(document, loc)
+    return UserInputError(exc.message, path=path, line=line, key=".".join(str(p) for p in loc))
+
+
+def check_methods(document: Any, protocol: Protocol, path: Path, checkpoints: bool) -> None:
+    """Build every method's controller config; with ``checkpoints``, check the files it loads."""
+    from hitl_study.control.base import controller_config
+
+    tasks = [t.task for t in protocol.tasks]
+    for i, method in enumerate(protocol.methods):
+        try:
+            cls, config = controller_config(method.controller, method.params)
+            if checkpoints:
+                cls.check_resources(config, tasks)
+        except UserInputError as exc:
+            raise _at(exc, document, path, ("methods", i, "params")) from None
+
+
+def check_tasks(document: Any, protocol: Protocol, path: Path) -> None:
+    """Check every task's parameters against its registered factory's signature."""
+    for i, task in enumerate(protocol.tasks):
+        try:
+            check_parameters(TASKS.get(task.task), task.params, f"task {task.task!r}")
+        except UserInputError as exc:
+            raise _at(exc, document, path, ("tasks", i, "params")) from None
+
+
+def check_forms(document: Any, protocol: Protocol, path: Path) -> None:
+    """Load every scheduled form (its own file's errors name that file) and check its options."""
+    from hitl_study.surveys import load_form, resolve_options
+
+    for when in ("after_block", "after_method"):
+        for i, ref in enumerate(getattr(protocol.forms, when)):
+            form = load_form(form_source(ref.form, path.parent))
+            try:
+                resolve_options(form, ref.options)
+            except UserInputError as exc:
+                loc = ("forms", when, i, "options")
+                raise _at(exc, document, path, loc if ref.options else ("forms", when, i)) from None
+
+
+def validate_protocol(path: str | Path, *, checkpoints: bool = True) -> LoadedProtocol:
+    """Check a protocol file completely, before anything is written.
+
+    Parameters
+    ----------
+    path : str or Path
+        The protocol YAML file.
+    checkpoints : bool
+        Also resolve and read the checkpoints the policy methods load (``protocol validate
+        --skip-checkpoints`` turns it off, to check a protocol before its policies are trained).
+
+    Returns
+    -------
+    LoadedProtocol
+
+    Raises
+    ------
+    UserInputError
+        The first problem, naming the file, line and key.
+    """
+    document, loaded = read_protocol(path)
+    path = Path(path)
+    check_methods(document, loaded.protocol, path, checkpoints)
+    check_tasks(document, loaded.protocol, path)
+    check_forms(document, loaded.protocol, path)
+    return loaded
