@@ -7,6 +7,7 @@ mappings): :func:`load_yaml_model`. Errors are :class:`~hitl_study.errors.UserIn
 from __future__ import annotations
 
 import inspect
+import re
 import typing
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -43,10 +44,11 @@ def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict:
     lines: dict = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, (str, int, float, bool)) and key is not None:
-            kind = "list" if isinstance(key, list) else "mapping" if isinstance(key, dict) else "value"
+        if not isinstance(key, (str, int, float, bool)):
+            kind = ("list" if isinstance(key, list) else "mapping" if isinstance(key, dict)
+                    else "null" if key is None else type(key).__name__)
             raise UserInputError(
-                f"a mapping key must be a plain value, found a {kind}",
+                f"a mapping key must be a string or a number, found a {kind}",
                 line=key_node.start_mark.line + 1,
             )
         if key in mapping:
@@ -78,6 +80,12 @@ class _LocatedList(list):
         self.line = line
 
 
+# YAML 1.2 reads 1e-3 as a number; PyYAML (YAML 1.1) would read it as text without the dot.
+_LineLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
 

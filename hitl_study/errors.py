@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 #: Most characters of a value an error message echoes (a 10 MB value must not become the message).
-ECHO_LIMIT = 200
+ECHO_LIMIT = 120
 # Caps of the key and of the whole message: a last guard for text built without :func:`echo`.
 _KEY_LIMIT = 120
 _MESSAGE_LIMIT = 300
@@ -82,5 +82,7 @@ class UserInputError(Exception):
         key = None if self.key is None else shorten(" ".join(self.key.split()), _KEY_LIMIT)
         parts = [p for p in (where, key) if p]
         prefix = ": ".join(parts)
-        text = shorten(" ".join(self.message.split()), _MESSAGE_LIMIT)
+        text = " ".join(self.message.split())
+        if len(text) > _MESSAGE_LIMIT:  # keep the end too: it says what was expected
+            text = f"{text[:_MESSAGE_LIMIT // 2]} ... {text[-_MESSAGE_LIMIT // 2:]}"
         return f"{prefix}: {text}" if prefix else text
