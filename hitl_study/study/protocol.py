@@ -17,7 +17,7 @@ from pydantic import Field, Strict, field_validator, model_validator
 
 from hitl_study.config import StrictModel, _line_of, read_yaml, validate_document
 from hitl_study.constants import ALL_TASKS
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 from hitl_study.registry import CONTROLLERS, FORMS, TASKS
 
 BLOCK_ORDERS = ("method-major", "task-major")
@@ -221,7 +221,7 @@ def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
                 continue
         known = ", ".join(registry.names()) or "none registered"
         raise UserInputError(
-            f"unknown {registry.kind} {name!r} (known: {known})",
+            f"unknown {registry.kind} {echo(name)} (known: {known})",
             path=path,
             line=_line_of(document, loc),
             key=".".join(str(p) for p in loc),

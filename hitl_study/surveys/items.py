@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from itertools import combinations
 from typing import Any
 
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 from hitl_study.surveys.schema import Choice, Form, PairwiseItem
 
 PAIR_PREFIX = "pair"
@@ -85,13 +85,13 @@ def resolve_options(form: Form, options: dict | None) -> dict[str, bool]:
     if unknown:
         known = ", ".join(sorted(form.options)) or "none"
         raise UserInputError(
-            f"form {form.name!r} has no option {unknown[0]!r} (options: {known})", key=unknown[0]
+            f"form {form.name!r} has no option {echo(unknown[0])} (options: {known})", key=str(unknown[0])
         )
     resolved = {}
     for name, spec in form.options.items():
         value = given.get(name, spec.default)
         if not isinstance(value, bool):
-            raise UserInputError(f"form option must be true or false, got {value!r}", key=name)
+            raise UserInputError(f"form option must be true or false, got {echo(value)}", key=name)
         resolved[name] = value
     return resolved
 

@@ -6,7 +6,7 @@ from functools import partial
 from pathlib import Path
 
 import hitl_study
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 from hitl_study.registry import FORMS
 from hitl_study.surveys.schema import Form, load_form_file
 
@@ -55,7 +55,7 @@ def load_form(name_or_path: str | Path) -> Form:
     except KeyError:
         known = ", ".join(FORMS.names())
         raise UserInputError(
-            f"unknown form {name_or_path!r} (known: {known}; or give a path to a YAML file)"
+            f"unknown form {echo(name_or_path)} (known: {known}; or give a path to a YAML file)"
         ) from None
     form = factory()
     if not isinstance(form, Form):

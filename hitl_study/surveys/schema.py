@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from hitl_study.config import StrictModel, read_yaml, validate_document
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, echo
 
 ID_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
 Identifier = Annotated[str, Field(pattern=ID_PATTERN, max_length=64)]
@@ -301,7 +301,7 @@ def load_form_file(path: str | Path) -> Form:
             # say which type was wrong, at the line of the ``type`` key, without the whole item
             loc = loc + ("type",)
             given = _value(document, loc)
-            message = (f"unknown item type {given!r}" if given is not None else "missing item type")
+            message = (f"unknown item type {echo(given)}" if given is not None else "missing item type")
             message += f" (expected one of: {', '.join(ITEM_TYPES)})"
         raise UserInputError(
             message, path=path, line=_line(document, loc) or exc.line,
