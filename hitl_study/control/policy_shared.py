@@ -231,15 +231,15 @@ class PolicySharedController(SharedOrientationController):
 
     @classmethod
     def check_resources(cls, config: PolicySharedConfig, tasks: Any) -> None:
-        """Resolve and read the checkpoint of every task: present, a readable checkpoint of a
-        format this code reads, and a policy of this controller's method."""
-        from hitl_study.policy.checkpoint import load_checkpoint
+        """Resolve and load the checkpoint of every task, as :meth:`bind_scene` will: present, a
+        checkpoint of a format this code reads, weights that fit its config, this method's policy."""
+        from hitl_study.policy.checkpoint import load_policy
 
         key = "checkpoint" if config.checkpoint else "policy_dir"
         for task in dict.fromkeys(tasks):
             try:
                 path = resolve_checkpoint(config, cls.method, task)
-                method = load_checkpoint(path)["config"].get("method")
+                method = load_policy(path).config.method
             except UserInputError as exc:
                 raise UserInputError(exc.one_line(), key=key) from None
             if method != cls.method:

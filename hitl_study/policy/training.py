@@ -165,6 +165,17 @@ def _comparable(config_dict: dict) -> dict:
     return out
 
 
+def _check_resumable(previous: dict, path: Path) -> None:
+    """Refuse, as one line, a checkpoint that lacks what ``--resume`` reads."""
+    provenance = previous.get("provenance")
+    needed = ("seed", "episodes", "demos_sha256", "train_time_s")
+    if not isinstance(provenance, dict) or any(k not in provenance for k in needed) \
+            or not isinstance(previous.get("training_state"), dict) \
+            or not isinstance(previous.get("loss_history"), list):
+        raise UserInputError("checkpoint lacks its training state or provenance: cannot resume it",
+                             path=path)
+
+
 def train(
     config: PolicyConfig,
     demos_path: str | Path,
@@ -227,6 +238,7 @@ def train(
         if not out_path.exists():
             raise UserInputError("nothing to resume: no checkpoint here yet", path=out_path)
         previous = load_checkpoint(out_path)
+        _check_resumable(previous, out_path)
         seed = previous["provenance"]["seed"]
         episodes = previous["provenance"]["episodes"]
     config = resolve_euler_reference(config, demos, episodes)  # before the labels are computed
