@@ -110,7 +110,7 @@ class Registry(Generic[T]):
             warn(f"{where} failed to load and is left out: {type(exc).__name__}: {exc}")
             return
         if not self.accepts(obj):
-            warn(f"{where} is a {type(obj).__name__}, not a {self.kind}; left out")
+            warn(f"{where} is a {type(obj).__name__!r} object, not a {self.kind}; left out")
             return
         self._items[ep.name] = obj
 

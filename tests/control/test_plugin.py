@@ -80,3 +80,50 @@ def test_plugin_is_listed_by_the_cli(plugin_path):
     assert rows["damped_cartesian"]["modes"] == ["translation", "orientation"]
     assert "time_constant_s" in [p["name"] for p in rows["damped_cartesian"]["parameters"]]
 
+
+
+def _broken_plugins(site: Path) -> Path:
+    """A package whose entry points raise on import or name something that is no controller."""
+    site.mkdir(parents=True, exist_ok=True)
+    (site / "corpus_broken_plugin.py").write_text("raise RuntimeError('boom at import')\n")
+    (site / "corpus_garbage_plugin.py").write_text("THING = 42\n")
+    info = site / "corpus_broken_plugin-0.1.dist-info"
+    info.mkdir(exist_ok=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: corpus-broken-plugin\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[hitl_study.controllers]\n"
+        "exploding = corpus_broken_plugin:Controller\n"
+        "garbage = corpus_garbage_plugin:THING\n"
+        "[hitl_study.sources]\n"
+        "missing_attr = corpus_garbage_plugin:no_such_factory\n")
+    return site
+
+
+def test_a_broken_plugin_is_one_warning_line_each(tmp_path, monkeypatch, capsys):
+    from hitl_study.registry import CONTROLLERS, Registry
+
+    cartesian = CONTROLLERS.get("cartesian")  # the shared registry loaded before the plugins exist
+    capsys.readouterr()
+    monkeypatch.syspath_prepend(str(_broken_plugins(tmp_path / "site")))
+    fresh = Registry("controller", "hitl_study.controllers", (), CONTROLLERS.accepts)
+    fresh.add("cartesian", cartesian)
+    assert fresh.names() == ["cartesian"]  # both plugins left out, the lookup still works
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2, lines
+    assert lines[0].startswith("warning: plugin 'exploding'") and "RuntimeError: boom" in lines[0]
+    assert lines[1].startswith("warning: plugin 'garbage'") and "not a controller" in lines[1]
+
+
+def test_a_broken_plugin_does_not_crash_other_commands(tmp_path):
+    site = _broken_plugins(tmp_path / "site")
+    protocol = tmp_path / "protocol.yaml"
+    protocol.write_text("study: s\nmethods: [{controller: shared_orientation}]\n"
+                        "tasks: [{task: unstack}]\n")
+    out = subprocess.run([sys.executable, "-m", "hitl_study", "protocol", "validate", str(protocol)],
+                         env=_env(site), cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "ok (s: 1 methods" in out.stdout
+    warnings = out.stderr.splitlines()
+    # the controllers' two, and the orientation source's (its config names a source)
+    assert len(warnings) == 3 and all(w.startswith("warning: plugin ") for w in warnings), warnings
+    assert "Traceback" not in out.stderr
