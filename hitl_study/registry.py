@@ -15,6 +15,8 @@ from importlib import import_module
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
+from hitl_study.errors import echo
+
 T = TypeVar("T")
 
 
@@ -121,7 +123,7 @@ class Registry(Generic[T]):
             return self._items[name]
         except KeyError:
             known = ", ".join(sorted(self._items)) or "none"
-            raise KeyError(f"unknown {self.kind} {name!r} (known: {known})") from None
+            raise KeyError(f"unknown {self.kind} {echo(name)} (known: {known})") from None
 
     def names(self) -> list[str]:
         """Sorted registered names."""

@@ -101,6 +101,10 @@ def run(
     loaded = validate_protocol(protocol)  # everything checked before the store is opened
     participant = check_participant_id(participant, loaded.protocol.participant_id_pattern,
                                        warn=lambda line: typer.echo(f"warning: {line}", err=True))
+    if input_ == "gamepad":
+        from hitl_study.devices.mapping import load_gamepad_mapping
+
+        load_gamepad_mapping(mapping)  # a bad mapping file fails here, not once the session exists
     console = Console(stderr=True)
     experimenter = None
     if input_ == "standin":

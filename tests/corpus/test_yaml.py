@@ -120,6 +120,20 @@ def test_a_huge_file_and_a_huge_value(kind, tmp_path, capsys):
     assert len(line) < 400
 
 
+@pytest.mark.parametrize("case", ["9x9 alias bomb", "deep sequences", "python object tag",
+                                  "list document", "duplicate key", "empty"])
+def test_run_refuses_a_hostile_gamepad_mapping_before_the_store(case, tmp_path, capsys):
+    protocol = tmp_path / "protocol.yaml"
+    protocol.write_text("study: s\nmethods: [{controller: cartesian}]\ntasks: [{task: unstack}]\n")
+    mapping = tmp_path / "pad.yaml"
+    text, words = DOCUMENTS[case]
+    mapping.write_text(text)
+    data = tmp_path / "data"
+    assert_refused(["run", protocol, "--participant", "P01", "--data", data, "--input", "gamepad",
+                    "--mapping", mapping], capsys, mentions=(str(mapping), words))
+    assert not data.exists()
+
+
 def test_a_crlf_protocol_still_loads(tmp_path, capsys):
     from tests.corpus.harness import run_cli
 
