@@ -271,7 +271,10 @@ def factory_parameters(factory: Callable) -> dict[str, Any]:
         functions = [factory]
     found: dict[str, Any] = {}
     for function in functions:
-        hints = typing.get_type_hints(function, include_extras=True)
+        try:
+            hints = typing.get_type_hints(function, include_extras=True)
+        except Exception:  # a plugin's annotation that does not resolve: its values go unchecked
+            hints = {}
         open_ended = False
         for name, parameter in inspect.signature(function).parameters.items():
             if parameter.kind is inspect.Parameter.VAR_KEYWORD:
@@ -308,7 +311,11 @@ def check_parameters(factory: Callable, params: Mapping[str, Any], what: str) ->
                 f"unknown parameter {echo(key)} for {what} (known: {', '.join(sorted(known)) or 'none'})",
                 key=str(key))
         try:
-            TypeAdapter(known[key], config=_PARAM_CONFIG).validate_python(value)
+            adapter = TypeAdapter(known[key], config=_PARAM_CONFIG)
+        except Exception:  # an annotation pydantic cannot check (a plugin's own class)
+            continue
+        try:
+            adapter.validate_python(value)
         except ValidationError as exc:
             message = exc.errors()[0]["msg"]
             raise UserInputError(f"parameter {key!r} = {echo(value)} of {what}: {message}",
