@@ -362,7 +362,10 @@ def controller_config(name: str, params: typing.Mapping[str, Any]) -> tuple[type
                 f"unknown parameter {echo(key)} for controller {name!r} "
                 f"(known: {', '.join(sorted(known))})", key=str(key)
             )
-    return cls, config_cls(**params)
+    try:
+        return cls, config_cls(**params)
+    except (TypeError, ValueError) as exc:  # a plugin config's own checks, not via UserInputError
+        raise UserInputError(f"controller {name!r} refused its parameters: {echo(str(exc))}") from None
 
 
 def describe_controllers() -> list[dict[str, Any]]:
