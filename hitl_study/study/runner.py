@@ -26,6 +26,7 @@ from hitl_study.study.apparatus import (
 )
 from hitl_study.study.counterbalance import balanced_latin_square, method_order
 from hitl_study.study.forms import FormInterruptedError, give_form
+from hitl_study.study.participant_id import check_participant_id
 from hitl_study.study.protocol import LoadedProtocol, Protocol
 from hitl_study.study.provenance import session_provenance
 from hitl_study.study.store import SessionRow, Store
@@ -111,10 +112,7 @@ def register(
     in one write transaction (:meth:`Store.register_session`).
     """
     protocol = loaded.protocol
-    if not participant or not participant.replace("-", "").replace("_", "").isalnum():
-        raise UserInputError(
-            f"participant id {participant!r}: use a pseudonymous id of letters, digits, '-' or '_'"
-        )
+    check_participant_id(participant, protocol.participant_id_pattern)  # the CLI normalised it
     store.claim(participant)  # held until the store closes: one process per participant
     study = store.bind_study(protocol.study)
     if study != protocol.study:
