@@ -1,0 +1,63 @@
+"""Atomic output directories: replaced as a whole, never half-written, never foreign files lost."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from hitl_study.atomic import MARKER, replace_dir_atomically
+from hitl_study.errors import UserInputError
+
+
+def test_a_complete_rewrite_leaves_no_stale_file_and_no_temporary_sibling(tmp_path):
+    out = tmp_path / "out"
+    with replace_dir_atomically(out) as tmp:
+        (tmp / "old_figure.png").write_text("old")
+        (tmp / "results.json").write_text("1")
+    with replace_dir_atomically(out) as tmp:
+        assert tmp.parent == tmp_path and (out / "results.json").read_text() == "1"
+        (tmp / "results.json").write_text("2")
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "results.json"]
+    assert (out / "results.json").read_text() == "2"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_failing_block_leaves_the_previous_output_untouched(tmp_path):
+    out = tmp_path / "out"
+    with replace_dir_atomically(out) as tmp:
+        (tmp / "a.csv").write_text("previous")
+    with pytest.raises(RuntimeError), replace_dir_atomically(out) as tmp:
+        (tmp / "a.csv").write_text("half")
+        raise RuntimeError("killed")
+    assert (out / "a.csv").read_text() == "previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_leftovers_of_a_dead_run_are_removed_but_a_live_run_s_are_kept(tmp_path):
+    out = tmp_path / "out"
+    dead = tmp_path / ".out.tmp-999999999-x"
+    live = tmp_path / f".out.tmp-{os.getpid()}-y"
+    dead.mkdir()
+    live.mkdir()
+    with replace_dir_atomically(out) as tmp:
+        (tmp / "a").write_text("1")
+    assert not dead.exists() and live.exists()
+
+
+def test_foreign_files_and_a_file_in_the_way_are_refused_before_anything_is_written(tmp_path):
+    mine = tmp_path / "notes.txt"
+    mine.write_text("my notes")
+    with pytest.raises(UserInputError, match="did not write"), replace_dir_atomically(tmp_path):
+        pass
+    with pytest.raises(UserInputError, match="not a directory"), replace_dir_atomically(mine):
+        pass
+    with pytest.raises(UserInputError, match="not a directory"), replace_dir_atomically(mine / "out"):
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+    legacy = tmp_path / "legacy"
+    legacy.mkdir()
+    (legacy / "data_dictionary.csv").write_text("x")
+    with replace_dir_atomically(legacy, legacy_markers=("data_dictionary.csv",)) as tmp:
+        (tmp / "b").write_text("1")
+    assert sorted(p.name for p in legacy.iterdir()) == [MARKER, "b"]
