@@ -11,7 +11,13 @@ from importlib import import_module
 
 import typer
 
+from hitl_study import __version__
 from hitl_study.errors import UserInputError
+
+try:  # the pinned typer bundles its own click; its exceptions are not click's
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # a typer that uses the click package
+    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 app = typer.Typer(
     name="hitl-study",
@@ -23,8 +29,17 @@ app = typer.Typer(
 
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"hitl-study {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                 help="Print the version and exit."),
+) -> None:
     """Run and analyse within-subject user studies of robot teleoperation methods."""
 
 
@@ -48,10 +63,43 @@ for _module in COMMAND_MODULES:
             raise
 
 
+def _usage_line(exc: ClickException) -> str:
+    """``<command>: <click's message> (see --help)``, on one line."""
+    message = " ".join(exc.format_message().split())
+    ctx = getattr(exc, "ctx", None)
+    if ctx is None:
+        return message
+    path = ctx.command_path.split(" ", 1)
+    command = path[1] if len(path) > 1 else path[0]
+    return f"{command}: {message} (see '{ctx.command_path} --help')"
+
+
+def _click_command():
+    """The app as a click command; a sub-group without its command is a usage error.
+
+    Only a bare ``hitl-study`` shows the help: a group's ``no_args_is_help`` would print the whole
+    help page (typer renders it while building the exception) where one line is due.
+    """
+    root = typer.main.get_command(app)
+    groups = [root]
+    while groups:
+        group = groups.pop()
+        for name in group.list_commands(None):
+            sub = group.get_command(None, name)
+            if hasattr(sub, "list_commands"):
+                sub.no_args_is_help = False
+                groups.append(sub)
+    return root
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point: run the app, turning user-input errors into one line and exit status 2."""
+    """Entry point: run the app; bad input and usage errors become one line and exit status 2.
+
+    A bare ``hitl-study`` prints the help (exit status 0); a group without its command is a usage
+    error like any other.
+    """
     try:
-        result = app(args=argv, standalone_mode=False)
+        result = _click_command().main(args=argv, standalone_mode=False, prog_name="hitl-study")
     except UserInputError as exc:
         typer.echo(f"error: {exc.one_line()}", err=True)
         return 2
@@ -63,12 +111,18 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Abort:
         typer.echo("aborted", err=True)
         return 1
-    except Exception as exc:  # click usage errors arrive here in standalone_mode=False
-        # typer bundles its own copy of click, whose ClickException is not click's
-        if callable(getattr(exc, "show", None)) and isinstance(getattr(exc, "exit_code", None), int):
-            exc.show()
-            return exc.exit_code
-        raise
+    except NoArgsIsHelpError:  # a bare hitl-study: the help is printed already
+        return 0
+    except UsageError as exc:
+        typer.echo(f"error: {_usage_line(exc)}", err=True)
+        return 2
+    except ClickException as exc:  # a file click could not open, ...
+        typer.echo(f"error: {_usage_line(exc)}", err=True)
+        return 2
+    except (PermissionError, IsADirectoryError, NotADirectoryError, FileExistsError) as exc:
+        # the environment refused a path a command was given: one line, not a traceback
+        typer.echo(f"error: {exc.filename}: {exc.strerror}", err=True)
+        return 2
     # click returns a command's exit code (typer.Exit) in non-standalone mode
     return result if isinstance(result, int) else 0
 
