@@ -140,14 +140,16 @@ def run(
 @app.command("export")
 def export(
     data: Path = DATA_OPTION,
-    out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export)."),
+    out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export); "
+                             "replaced as a whole, so new, empty or an earlier export."),
     fmt: str = typer.Option("csv", "--format", help="csv or parquet."),
 ) -> None:
-    """Write tidy tables (trials, answers, scores, sessions) and a data dictionary."""
+    """Write tidy tables (trials, answers, scores, sessions, methods) and a data dictionary.
+
+    The output directory is replaced as a whole when every file is written (docs/study.md).
+    """
     from hitl_study.study.export import export_study
 
-    if not data.exists():
-        raise UserInputError("no such directory", path=data)
     written = export_study(data, out, fmt)
     for name, rows in written["rows"].items():
         typer.echo(f"{name}: {rows} rows -> {written[name]}")

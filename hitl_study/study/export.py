@@ -1,20 +1,31 @@
 """Export the store as tidy long tables (the only input the analysis reads).
 
 ``trials`` (one row per completed trial), ``answers`` (one row per answered item of a completed
-form), ``scores`` (one row per scale of a completed form), ``sessions`` (one row per session), a data
-dictionary describing every column, and ``provenance.json``.
+form), ``scores`` (one row per scale of a completed form), ``sessions`` (one row per session),
+``methods`` (what ran: one row per participant x method x task), a data dictionary describing every
+column, and ``provenance.json``. The output directory is replaced as a whole
+(:func:`hitl_study.atomic.replace_dir_atomically`): a killed export leaves the previous complete
+export or none.
 """
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
 import pandas as pd
 
 from hitl_study import constants as C
+from hitl_study.atomic import replace_dir_atomically
+from hitl_study.csv_safe import write_csv
 from hitl_study.errors import UserInputError
+from hitl_study.study.provenance import without_absolute_paths
 from hitl_study.study.store import DB_NAME, Store, now_iso
+
+FORMATS = ("csv", "parquet")
+DICTIONARY_FILE = "data_dictionary.csv"
+PROVENANCE_FILE = "provenance.json"
 
 DICTIONARY = {
     "trials": {
@@ -70,6 +81,23 @@ DICTIONARY = {
         "seed": "session seed",
         C.STARTED_AT: "UTC start",
         C.ENDED_AT: "UTC end",
+        C.SYNTHETIC: "1 = simulated participant",
+    },
+    "methods": {
+        C.STUDY: "study id",
+        C.PARTICIPANT: "pseudonymous participant id",
+        C.SESSION: "session number in the store",
+        C.METHOD: "method id",
+        C.TASK: "task id (a checkpoint is per task); empty for a session recorded before methods were",
+        "controller": "registered controller name",
+        "params": "the controller's resolved config as JSON: every parameter, defaults filled in",
+        "checkpoint": "policy checkpoint loaded for this task, relative to the data directory or the repository; empty for controllers without one",
+        "checkpoint_sha256": "SHA-256 of the checkpoint file",
+        "checkpoint_missing": "why no checkpoint was found when the session started (it is loaded at the block)",
+        "training_steps": "training steps of the checkpoint",
+        "training_seed": "training seed of the checkpoint",
+        "demos_sha256": "SHA-256 of the demonstrations the checkpoint was trained on",
+        "training": "the checkpoint's whole training provenance as JSON",
         C.SYNTHETIC: "1 = simulated participant",
     },
 }
@@ -141,6 +169,39 @@ def sessions_table(store: Store) -> pd.DataFrame:
     return frame
 
 
+def _method_rows(session) -> list[dict]:
+    base = {C.STUDY: session.study, C.PARTICIPANT: session.participant, C.SESSION: session.id,
+            C.SYNTHETIC: int(session.synthetic)}
+    recorded = session.provenance.get("methods")
+    if recorded is None:  # recorded before sessions kept their methods: the names only
+        return [{**base, C.METHOD: method} for method in session.method_order]
+    rows = []
+    for method in recorded:
+        about = {**base, C.METHOD: method["method"], "controller": method["controller"],
+                 "params": json.dumps(method["params"], sort_keys=True)}
+        for task, checkpoint in (method["checkpoints"] or {None: {}}).items():
+            training = checkpoint.get("training")
+            rows.append({
+                **about, C.TASK: task, "checkpoint": checkpoint.get("path"),
+                "checkpoint_sha256": checkpoint.get("sha256"),
+                "checkpoint_missing": checkpoint.get("missing"),
+                "training_steps": (training or {}).get("steps"),
+                "training_seed": (training or {}).get("seed"),
+                "demos_sha256": (training or {}).get("demos_sha256"),
+                "training": None if training is None else json.dumps(training, sort_keys=True),
+            })
+    return rows
+
+
+def methods_table(store: Store) -> pd.DataFrame:
+    """One row per participant x method x task: the controller, its resolved config, the checkpoint.
+
+    A method without a checkpoint has one row with an empty ``task``.
+    """
+    rows = [row for session in store.sessions() for row in _method_rows(session)]
+    return pd.DataFrame(rows, columns=list(DICTIONARY["methods"]))
+
+
 def study_provenance(store: Store) -> dict:
     """Study-level provenance for ``provenance.json``.
 
@@ -162,8 +223,31 @@ def study_provenance(store: Store) -> dict:
                                       - {""}),
         "packages": sessions[-1].provenance.get("packages", {}) if sessions else {},
         "exported_at": now_iso(),
-        "sessions": {s.participant: s.provenance for s in sessions},
+        "sessions": {s.participant: without_absolute_paths(s.provenance, (store.data_dir,))
+                     for s in sessions},
     }
+
+
+def _like_the_csv(frame: pd.DataFrame) -> pd.DataFrame:
+    """``frame`` as ``pandas.read_csv`` reads its CSV: a parquet export has the CSV's dtypes."""
+    return pd.read_csv(io.StringIO(frame.to_csv(index=False)), low_memory=False)
+
+
+def _check_inputs(data_dir: Path, fmt: str) -> None:
+    if fmt not in FORMATS:
+        raise UserInputError(f"--format {fmt!r}: expected {' or '.join(FORMATS)}")
+    if not data_dir.is_dir():
+        raise UserInputError("no such directory" if not data_dir.exists() else
+                             "is not a directory; expected a study data directory", path=data_dir)
+    if not (data_dir / DB_NAME).is_file():
+        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data_dir)
+
+
+def read_tables(store: Store) -> dict[str, pd.DataFrame]:
+    """Every exported table of ``store``, by name."""
+    return {"trials": trials_table(store), "answers": answers_table(store),
+            "scores": scores_table(store), "sessions": sessions_table(store),
+            "methods": methods_table(store)}
 
 
 def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: str = "csv") -> dict:
@@ -174,46 +258,46 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
     data_dir : str or Path
         A directory holding ``study.sqlite``.
     out_dir : str or Path, optional
-        Where to write; defaults to ``data_dir / "export"``.
+        Where to write; defaults to ``data_dir / "export"``. Replaced as a whole, so it must be
+        new, empty or an earlier export.
     fmt : {"csv", "parquet"}
+        ``csv``: ``<table>.csv`` with formula-safe text cells (:mod:`hitl_study.csv_safe`).
+        ``parquet``: ``<table>.parquet`` with the columns and dtypes that reading the CSV gives.
+        The data dictionary is CSV either way.
 
     Returns
     -------
     dict
         Table name -> written path, plus ``rows`` (table name -> row count).
+
+    Raises
+    ------
+    UserInputError
+        Bad format, no store, or an output that is a file, holds foreign files or cannot be
+        written; raised before anything is written.
     """
     data_dir = Path(data_dir)
-    if fmt not in ("csv", "parquet"):
-        raise UserInputError(f"--format {fmt!r}: expected csv or parquet")
-    if not (data_dir / DB_NAME).exists():
-        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data_dir)
+    _check_inputs(data_dir, fmt)
     out = Path(out_dir) if out_dir is not None else data_dir / "export"
-    out.mkdir(parents=True, exist_ok=True)
     with Store(data_dir) as store:
-        tables = {
-            "trials": trials_table(store),
-            "answers": answers_table(store),
-            "scores": scores_table(store),
-            "sessions": sessions_table(store),
-        }
+        tables = read_tables(store)
         provenance = study_provenance(store)
-    written: dict = {"rows": {}}
-    for name, frame in tables.items():
-        path = out / f"{name}.{fmt}"
-        if fmt == "csv":
-            frame.to_csv(path, index=False)
-        else:
-            if name == "answers":
-                frame = frame.assign(raw=frame[C.RAW].map(json.dumps))
-            frame.to_parquet(path, index=False)
-        written[name] = str(path)
-        written["rows"][name] = len(frame)
     dictionary = pd.DataFrame(
         [{"table": t, "column": c, "description": d} for t, cols in DICTIONARY.items()
          for c, d in cols.items()]
     )
-    dictionary.to_csv(out / "data_dictionary.csv", index=False)
-    written["data_dictionary"] = str(out / "data_dictionary.csv")
-    (out / "provenance.json").write_text(json.dumps(provenance, indent=2))
-    written["provenance"] = str(out / "provenance.json")
+    written: dict = {"rows": {}}
+    with replace_dir_atomically(out, legacy_markers=(DICTIONARY_FILE,)) as tmp:
+        for name, frame in tables.items():
+            path = tmp / f"{name}.{fmt}"
+            if fmt == "csv":
+                write_csv(frame, path)
+            else:
+                _like_the_csv(frame).to_parquet(path, index=False)
+            written[name] = str(out / path.name)
+            written["rows"][name] = len(frame)
+        write_csv(dictionary, tmp / DICTIONARY_FILE)
+        (tmp / PROVENANCE_FILE).write_text(json.dumps(provenance, indent=2), encoding="utf-8")
+    written["data_dictionary"] = str(out / DICTIONARY_FILE)
+    written["provenance"] = str(out / PROVENANCE_FILE)
     return written

@@ -55,3 +55,92 @@ def test_export_errors_are_one_line(tmp_path, capsys):
     assert main(["export", "--data", str(tmp_path), "--format", "xlsx"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(line.startswith("error: ") for line in err)
+
+
+PILOT_FORM = """\
+name: pilot_remarks
+title: Pilot remarks
+scoring: none
+items:
+  - id: remark
+    type: text
+    question: Any remark?
+  - id: lean
+    type: scale
+    question: Which way did the robot lean?
+    min: -1
+    max: 1
+    step: 0.5
+    low_label: left
+    high_label: right
+"""
+FORMULA = '=HYPERLINK("http://evil.example","click")'
+
+
+class FormulaRespondent(StandInRespondent):
+    """A participant who types a spreadsheet formula as a remark and answers -0.5 on the scale."""
+
+    def fill(self, form, items, sink, experience, seed):
+        from hitl_study.surveys import answer_programmatically
+
+        if form.name != "pilot_remarks":
+            return super().fill(form, items, sink, experience, seed)
+        answers = {"remark": FORMULA, "lean": -0.5}
+        answer_programmatically(form, {p.item.id: answers[p.item.id] for p in items}, sink,
+                                items=items)
+
+
+def _study_with_remarks(tmp_path, protocol_file):
+    (tmp_path / "pilot_remarks.yaml").write_text(PILOT_FORM)
+    text = protocol_file.read_text().replace("after_block: [likert_teleop]",
+                                             "after_block: [pilot_remarks.yaml]")
+    protocol_file.write_text(text)
+    data = tmp_path / "data"
+    with Store(data) as store:
+        run_session(load_protocol(protocol_file), store, "P01", StandInApparatus(),
+                    FormulaRespondent(), synthetic=True)
+    return data
+
+
+def test_text_cells_that_a_spreadsheet_would_run_are_neutralised_numbers_are_not(
+        protocol_file, tmp_path, capsys):
+    data = _study_with_remarks(tmp_path, protocol_file)
+    assert main(["export", "--data", str(data)]) == 0
+    text = (data / "export" / "answers.csv").read_text()
+    assert "\n" + FORMULA not in text and ",=HYPERLINK" not in text and ',"=HYPERLINK' not in text
+    answers = pd.read_csv(data / "export" / "answers.csv")
+    remarks = answers[answers[C.ITEM] == "remark"]
+    assert len(remarks) == 6 and (remarks[C.RAW] == "'" + FORMULA).all()
+    lean = answers[answers[C.ITEM] == "lean"]
+    assert lean[C.RAW].astype(float).eq(-0.5).all()
+    for csv in (data / "export").glob("*.csv"):  # no cell of any table starts a formula
+        for cell in pd.read_csv(csv, dtype=str, keep_default_na=False).to_numpy().ravel():
+            assert not cell.startswith(("=", "@", "+")), (csv.name, cell)
+
+
+def test_parquet_has_the_columns_and_dtypes_of_the_csv(protocol_file, tmp_path, capsys):
+    data = _study_with_remarks(tmp_path, protocol_file)
+    assert main(["export", "--data", str(data), "--out", str(tmp_path / "csv")]) == 0
+    assert main(["export", "--data", str(data), "--out", str(tmp_path / "pq"),
+                 "--format", "parquet"]) == 0
+    names = {p.stem for p in (tmp_path / "pq").glob("*.parquet")}
+    assert names == {"trials", "answers", "scores", "sessions", "methods"}
+    for name in names:
+        csv = pd.read_csv(tmp_path / "csv" / f"{name}.csv", low_memory=False)
+        parquet = pd.read_parquet(tmp_path / "pq" / f"{name}.parquet")
+        assert list(parquet.columns) == list(csv.columns), name
+        assert dict(parquet.dtypes) == dict(csv.dtypes), name
+    answers = pd.read_parquet(tmp_path / "pq" / "answers.parquet")
+    assert set(answers.loc[answers[C.ITEM] == "remark", C.RAW]) == {FORMULA}  # not a spreadsheet
+
+
+def test_a_complete_re_export_leaves_no_stale_file(protocol_file, tmp_path, capsys):
+    data = _study_with_remarks(tmp_path, protocol_file)
+    out = tmp_path / "out"
+    assert main(["export", "--data", str(data), "--out", str(out), "--format", "parquet"]) == 0
+    assert main(["export", "--data", str(data), "--out", str(out)]) == 0
+    assert not list(out.glob("*.parquet"))
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [".hitl-study-output", "answers.csv", "data_dictionary.csv", "methods.csv",
+         "provenance.json", "scores.csv", "sessions.csv", "trials.csv"])
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
