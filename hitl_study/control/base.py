@@ -275,6 +275,15 @@ class Controller(ABC):
     def close(self) -> None:
         """Release resources (background threads); the base has none."""
 
+    @classmethod
+    def checkpoint_for(cls, config: ControllerConfig, task: str) -> Any:
+        """The trained-weights file this controller loads for ``task`` (a Path), or None.
+
+        Recorded in each session's provenance. Controllers that load a checkpoint override it
+        and raise ``UserInputError`` when the file is missing.
+        """
+        return None
+
     def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
         """Hook for controllers that read the simulated scene; the base reads nothing.
 
@@ -324,6 +333,17 @@ def make_controller(name: str, **params: Any) -> Controller:
     UserInputError
         Unknown controller name, unknown parameter, or a bad parameter value (named).
     """
+    return CONTROLLERS.get(name)(controller_config(name, **params))
+
+
+def controller_config(name: str, **params: Any) -> ControllerConfig:
+    """The checked config of the controller registered as ``name``, without building it.
+
+    Raises
+    ------
+    UserInputError
+        Unknown controller name, unknown parameter, or a bad parameter value (named).
+    """
     try:
         cls = CONTROLLERS.get(name)
     except KeyError as exc:
@@ -336,7 +356,7 @@ def make_controller(name: str, **params: Any) -> Controller:
                 f"unknown parameter {key!r} for controller {name!r} "
                 f"(known: {', '.join(sorted(known))})"
             )
-    return cls(config_cls(**params))
+    return config_cls(**params)
 
 
 def describe_controllers() -> list[dict[str, Any]]:

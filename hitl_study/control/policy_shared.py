@@ -233,6 +233,11 @@ class PolicySharedController(SharedOrientationController):
         self.policy_source = PolicySource(self.method)
         super().__init__(config if config is not None else PolicySharedConfig(), source=self.policy_source)
 
+    @classmethod
+    def checkpoint_for(cls, config: PolicySharedConfig, task: str) -> Path:
+        """The checkpoint :meth:`bind_scene` loads for ``task`` (see :func:`resolve_checkpoint`)."""
+        return resolve_checkpoint(config, cls.method, task)
+
     def bind_scene(self, scene: Any, operator_phase: Any = None) -> None:
         """Load the checkpoint for ``scene``'s task and observe ``scene``'s camera.
 
@@ -247,7 +252,7 @@ class PolicySharedController(SharedOrientationController):
 
         from hitl_study.policy.checkpoint import load_policy
 
-        path = resolve_checkpoint(self.config, self.method, scene.task_name)
+        path = self.checkpoint_for(self.config, scene.task_name)
         policy = load_policy(path)
         if policy.config.method != self.method:
             raise UserInputError(

@@ -1,14 +1,29 @@
-"""Provenance of a session: what ran, from which files, with which software."""
+"""Provenance of a session: what ran, from which files, with which software.
+
+Paths are recorded relative to the study's data directory or the repository, never absolute (a
+path outside both keeps only its file name; its SHA-256 still identifies the file), so that a
+provenance file can be shared without revealing user names or directory layouts.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
 import platform
 import subprocess
 import sys
+from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+from typing import Any
 
+import hitl_study
 from hitl_study import __version__
+from hitl_study.control.base import controller_config
+from hitl_study.errors import UserInputError
+from hitl_study.registry import CONTROLLERS
+
+REPOSITORY = Path(hitl_study.__file__).resolve().parents[1]
 
 # Packages whose versions can change a result.
 TRACKED_PACKAGES = ("numpy", "scipy", "pandas", "pingouin", "pybullet", "torch", "diffusers")
@@ -41,22 +56,106 @@ def git_commit(path: Path) -> str | None:
         return None
 
 
-def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int) -> dict:
+def portable_path(path: str | Path, roots: Sequence[Path] = ()) -> str:
+    """``path`` relative to the first of ``roots`` (then the repository) that holds it.
+
+    A relative path is kept; an absolute one under no root keeps only its file name.
+    """
+    path = Path(path)
+    if not path.is_absolute():
+        return path.as_posix()
+    for root in (*roots, REPOSITORY):
+        try:
+            return path.resolve().relative_to(Path(root).resolve()).as_posix()
+        except ValueError:
+            continue
+    return path.name
+
+
+def without_absolute_paths(value: Any, roots: Sequence[Path] = ()) -> Any:
+    """A copy of a JSON-like ``value`` whose absolute-path strings are made portable."""
+    if isinstance(value, dict):
+        return {k: without_absolute_paths(v, roots) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [without_absolute_paths(v, roots) for v in value]
+    if isinstance(value, str) and os.path.isabs(value) and "\n" not in value:
+        return portable_path(value, roots)
+    return value
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def checkpoint_record(path: Path, roots: Sequence[Path] = ()) -> dict:
+    """Path, SHA-256 and training provenance (demos, steps, seed ...) of a policy checkpoint."""
+    from hitl_study.policy.checkpoint import load_checkpoint  # torch: only when one is used
+
+    training = load_checkpoint(path).get("provenance", {})
+    return {"path": portable_path(path, roots), "sha256": file_sha256(path),
+            "training": without_absolute_paths(training, roots)}
+
+
+def method_provenance(protocol, roots: Sequence[Path] = ()) -> list[dict]:
+    """Each method's controller, resolved config and, per task, the checkpoint it loads.
+
+    Returns
+    -------
+    list of dict
+        Keys ``method``, ``controller``, ``params`` (every config field, defaults filled in),
+        ``checkpoints`` (task -> :func:`checkpoint_record`, or ``{"path": None, "missing":
+        message}`` where the file is not there yet; empty for controllers without one).
+    """
+    records = []
+    for method in protocol.methods:
+        config = controller_config(method.controller, **method.params)
+        controller_class = CONTROLLERS.get(method.controller)
+        checkpoints = {}
+        for task in protocol.tasks:
+            try:
+                path = controller_class.checkpoint_for(config, task.task)
+            except UserInputError as exc:
+                checkpoints[task.id] = {"path": None, "missing": exc.message}
+                continue
+            if path is not None:
+                checkpoints[task.id] = checkpoint_record(Path(path), roots)
+        records.append({"method": method.id, "controller": method.controller,
+                        "params": without_absolute_paths(config.as_dict(), roots),
+                        "checkpoints": checkpoints})
+    return records
+
+
+def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int,
+                       data_dir: Path | None = None) -> dict:
     """The provenance record stored with a new session.
+
+    Parameters
+    ----------
+    loaded : LoadedProtocol
+    counterbalance_row, slot, seed : int
+    data_dir : Path, optional
+        The study's data directory: paths under it are recorded relative to it.
 
     Returns
     -------
     dict
         Keys ``hitl_study_version``, ``protocol_path``, ``protocol_sha256``, ``counterbalance_row``,
-        ``slot``, ``seed``, ``git_commit``, ``python``, ``platform``, ``packages``.
+        ``slot``, ``seed``, ``methods`` (:func:`method_provenance`), ``git_commit``, ``python``,
+        ``platform``, ``packages``. No absolute paths.
     """
+    roots = () if data_dir is None else (Path(data_dir),)
     return {
         "hitl_study_version": __version__,
-        "protocol_path": str(loaded.path),
+        "protocol_path": portable_path(loaded.path, roots),
         "protocol_sha256": loaded.sha256,
         "counterbalance_row": counterbalance_row,
         "slot": slot,
         "seed": seed,
+        "methods": method_provenance(loaded.protocol, roots),
         "git_commit": git_commit(Path(__file__).resolve().parent),
         "python": sys.version.split()[0],
         "platform": platform.platform(),

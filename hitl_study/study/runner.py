@@ -146,7 +146,8 @@ def register(
         protocol.counterbalancing.seed,
     )
     seed = session_seed(protocol, participant)
-    provenance = session_provenance(loaded, counterbalance_row=row, slot=slot, seed=seed)
+    provenance = session_provenance(loaded, counterbalance_row=row, slot=slot, seed=seed,
+                                    data_dir=store.data_dir)
     session = store.create_session(
         participant, protocol.study, slot, row, order, seed, synthetic, provenance
     )

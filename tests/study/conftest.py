@@ -6,16 +6,31 @@ from pathlib import Path
 
 import pytest
 
+from hitl_study.control.base import Controller
 from hitl_study.registry import CONTROLLERS, TASKS
 
 TEST_CONTROLLERS = ("core_alpha", "core_beta", "core_gamma")
 TEST_TASKS = ("core_reach", "core_place")
 
 
+class CoreController(Controller):
+    """A controller that is never stepped (the stand-in apparatus runs no controller), only
+    configured: the session provenance records its resolved config."""
+
+    def command(self, device, state):  # pragma: no cover - never stepped
+        raise NotImplementedError
+
+    def axes_used(self, mode):  # pragma: no cover
+        return ()
+
+    def dofs(self, mode):  # pragma: no cover
+        return ()
+
+
 def _register() -> None:
     for name in TEST_CONTROLLERS:
         if name not in CONTROLLERS:
-            CONTROLLERS.add(name, object())
+            CONTROLLERS.add(name, CoreController)
     for name in TEST_TASKS:
         if name not in TASKS:
             TASKS.add(name, object())
