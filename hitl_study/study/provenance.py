@@ -8,8 +8,8 @@ provenance file can be shared without revealing user names or directory layouts.
 from __future__ import annotations
 
 import hashlib
-import os
 import platform
+import re
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -72,14 +72,19 @@ def portable_path(path: str | Path, roots: Sequence[Path] = ()) -> str:
     return path.name
 
 
+# An absolute POSIX path at the start of a string or after a space ("expected /home/x/p.pt; ...").
+_EMBEDDED_PATH = re.compile(r"(?:(?<=\s)|^)/[^\s;,'\"()]+")
+
+
 def without_absolute_paths(value: Any, roots: Sequence[Path] = ()) -> Any:
-    """A copy of a JSON-like ``value`` whose absolute-path strings are made portable."""
+    """A copy of a JSON-like ``value`` whose absolute paths (whole or inside a text) are made
+    portable (:func:`portable_path`)."""
     if isinstance(value, dict):
         return {k: without_absolute_paths(v, roots) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [without_absolute_paths(v, roots) for v in value]
-    if isinstance(value, str) and os.path.isabs(value) and "\n" not in value:
-        return portable_path(value, roots)
+    if isinstance(value, str):
+        return _EMBEDDED_PATH.sub(lambda m: portable_path(m.group(0), roots), value)
     return value
 
 
@@ -119,7 +124,8 @@ def method_provenance(protocol, roots: Sequence[Path] = ()) -> list[dict]:
             try:
                 path = controller_class.checkpoint_for(config, task.task)
             except UserInputError as exc:
-                checkpoints[task.id] = {"path": None, "missing": exc.message}
+                checkpoints[task.id] = {"path": None,
+                                        "missing": without_absolute_paths(exc.message, roots)}
                 continue
             if path is not None:
                 checkpoints[task.id] = checkpoint_record(Path(path), roots)
