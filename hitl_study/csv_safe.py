@@ -9,7 +9,9 @@ number. The rule is documented in docs/study.md.
 
 from __future__ import annotations
 
+import os
 import re
+import tempfile
 from pathlib import Path
 
 import pandas as pd
@@ -37,7 +39,9 @@ def neutralise_formulas(frame: pd.DataFrame) -> pd.DataFrame:
     safe = frame.copy()
     for column in safe.columns:
         if not pd.api.types.is_numeric_dtype(safe[column]):
-            safe[column] = safe[column].map(neutralise_cell)
+            # element-wise, keeping the dtype: ``map`` would infer one (ints to floats)
+            safe[column] = pd.Series([neutralise_cell(v) for v in safe[column]],
+                                     index=safe.index, dtype=safe[column].dtype)
     return safe
 
 
@@ -46,4 +50,18 @@ def write_csv(frame: pd.DataFrame, path: str | Path) -> Path:
     followed by a rename: this function writes in place)."""
     path = Path(path)
     neutralise_formulas(frame).to_csv(path, index=False)
+    return path
+
+
+def write_csv_atomic(frame: pd.DataFrame, path: str | Path) -> Path:
+    """:func:`write_csv` into a temporary sibling, then rename it over ``path``."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write_csv(frame, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path

@@ -166,3 +166,24 @@ class JsonFileSink:
     def is_finished(self) -> bool:
         """Whether :meth:`finish` has been called (in this or an earlier run)."""
         return bool(self._doc["finished"])
+
+
+ANSWER_TABLE_COLUMNS = ("form", "kind", "id", RAW, SCORE, RESPONSE_TIME_S)
+
+
+def answers_table(document: Mapping[str, Any]):
+    """A :class:`JsonFileSink` document as one table: a row per answered item, then per scale.
+
+    Columns :data:`ANSWER_TABLE_COLUMNS`; ``kind`` is ``item`` or ``scale`` (a scale has only a
+    ``score``).
+    """
+    import pandas as pd
+
+    form = document.get("form")
+    rows = [{"form": form, "kind": "item", "id": item_id, RAW: entry[RAW],
+             SCORE: entry.get(SCORE), RESPONSE_TIME_S: entry[RESPONSE_TIME_S]}
+            for item_id, entry in document["answers"].items()]
+    rows += [{"form": form, "kind": "scale", "id": name, SCORE: value}
+             for name, value in (document.get("scores") or {}).items()]
+    table = pd.DataFrame(rows, columns=list(ANSWER_TABLE_COLUMNS), dtype=object)
+    return table.astype({SCORE: float, RESPONSE_TIME_S: float})  # raw keeps 3 as 3, "no" as "no"

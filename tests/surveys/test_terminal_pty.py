@@ -150,12 +150,12 @@ def test_ctrl_c_and_eof_end_cleanly(tmp_path):
     child.close()
     assert child.exitstatus == 130
     assert "Traceback" not in child.before
-    # end of input (stdin closed) is a one-line message and exit status 1
+    # end of input (stdin closed) is a one-line message and exit status 2
     proc = subprocess.run([sys.executable, "-m", "hitl_study", "survey", "sus", "--out", str(out)],
                           input="2\n", capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 1
+    assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
-        f"form not finished: end of input after 2 of 10 items; answers kept in {out}; "
+        f"error: survey: form not finished: end of input after 2 of 10 items; answers kept in {out}; "
         "run the same command again to resume"
     ]
     doc = json.loads(out.read_text())
