@@ -16,6 +16,7 @@ from hitl_study.errors import UserInputError
 protocol_app = typer.Typer(help="Check protocols and show counterbalanced orders.", no_args_is_help=True)
 app.add_typer(protocol_app, name="protocol")
 
+INPUTS = ("keyboard", "gamepad", "standin")
 DATA_OPTION = typer.Option(..., "--data", help="Study data directory (created when missing).")
 
 
@@ -70,9 +71,10 @@ def run(
     participant: str = typer.Option(..., "--participant", help="Pseudonymous participant id."),
     data: Path = DATA_OPTION,
     resume: bool = typer.Option(False, "--resume", help="Continue this participant's unfinished session."),
-    input_: str = typer.Option(
-        "standin", "--input",
-        help="keyboard (PyBullet window), gamepad (pygame), or standin (the core's deterministic stand-in)."),
+    input_: str | None = typer.Option(
+        None, "--input",
+        help=f"Required, one of {', '.join(INPUTS)}: keyboard (PyBullet window), gamepad (pygame), "
+             "or standin (the core's deterministic stand-in: a synthetic participant)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (keyboard/gamepad input)."),
     mapping: str = typer.Option("extreme3d", "--mapping", help="Gamepad mapping name or YAML file."),
     skip_familiarization: bool = typer.Option(False, help="Skip familiarization (piloting)."),
@@ -89,8 +91,10 @@ def run(
     from hitl_study.study.standin import StandInApparatus, StandInRespondent
     from hitl_study.study.store import Store
 
-    if input_ not in ("standin", "keyboard", "gamepad"):
-        raise UserInputError(f"--input {input_!r}: expected keyboard, gamepad or standin")
+    if input_ is None:  # never a silent stand-in: it would write a synthetic participant
+        raise UserInputError(f"run: Missing option '--input': choose {', '.join(INPUTS)}")
+    if input_ not in INPUTS:
+        raise UserInputError(f"--input {input_!r}: expected {', '.join(INPUTS)}")
     if input_ == "keyboard" and not gui:
         raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
     loaded = load_protocol(protocol)

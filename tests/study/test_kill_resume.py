@@ -23,7 +23,7 @@ SCRIPT = (
 
 def _start(protocol: Path, data: Path, resume: bool) -> subprocess.Popen:
     args = [sys.executable, "-c", SCRIPT, "run", str(protocol), "--participant", "K01",
-            "--data", str(data), "--tick-sleep-s", "0.0005"]
+            "--data", str(data), "--input", "standin", "--tick-sleep-s", "0.0005"]
     if resume:
         args.append("--resume")
     return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
