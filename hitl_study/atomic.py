@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import errno
 import os
+import secrets
 import shutil
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -51,6 +52,22 @@ def _remove_leftovers(target: Path) -> None:
                 shutil.rmtree(path, ignore_errors=True)
 
 
+def check_output_dir(path: str | Path) -> None:
+    """Refuse (``UserInputError``) an output directory that is a file or lies inside a file.
+
+    Commands call it on their directory options before any work, so that a long run never
+    ends in a traceback at its first write.
+    """
+    path = Path(path)
+    for existing in (path, *path.parents):
+        if existing.exists():
+            if not existing.is_dir():
+                what = ("is a file; expected a directory" if existing == path
+                        else f"is a file, so it cannot hold {path}")
+                raise UserInputError(what, path=existing)
+            return
+
+
 def check_replaceable(target: Path, legacy_markers: Sequence[str] = ()) -> None:
     """Raise ``UserInputError`` unless ``target`` is absent, empty, or an output made here."""
     if not target.exists() and not target.is_symlink():
@@ -63,11 +80,20 @@ def check_replaceable(target: Path, legacy_markers: Sequence[str] = ()) -> None:
         raise UserInputError(
             "holds files that hitl-study did not write; choose a new or empty output directory",
             path=target)
+    if not os.access(target, os.W_OK | os.X_OK):  # its files could not be removed after the swap
+        raise UserInputError("cannot replace the output directory: Permission denied "
+                             "(it is read-only)", path=target)
 
 
 def _os_error(exc: OSError, path: Path) -> UserInputError:
     reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
     return UserInputError(f"cannot write the output directory: {reason}", path=path)
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _fsync_dir(path: Path) -> None:
@@ -79,14 +105,14 @@ def _fsync_dir(path: Path) -> None:
 
 
 def _make_parent_and_temp(target: Path) -> Path:
-    if target.parent.exists() and not target.parent.is_dir():
-        raise UserInputError("is not a directory; expected the output's parent directory",
-                             path=target.parent)
+    check_output_dir(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         _remove_leftovers(target)
-        return Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _TEMP_TAG)}{os.getpid()}-",
+        temp = Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _TEMP_TAG)}{os.getpid()}-",
                                      dir=target.parent))
+        temp.chmod(0o777 & ~_umask())  # mkdtemp's 0o700 would hide the output from the lab
+        return temp
     except NotADirectoryError:
         raise UserInputError("a parent of the output directory is a file", path=target) from None
     except OSError as exc:
@@ -96,10 +122,10 @@ def _make_parent_and_temp(target: Path) -> Path:
 def _swap_into_place(temp: Path, target: Path) -> None:
     """Rename ``temp`` to ``target``; a previous ``target`` is moved aside first, then removed."""
     old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _OLD_TAG)}{os.getpid()}-",
-                                    dir=target.parent))
-        os.replace(target, old / target.name)
+    if target.exists():  # aside under a hidden name in the same parent: a rename, nothing copied
+        old = target.parent / (f"{_sibling_prefix(target, _OLD_TAG)}{os.getpid()}-"
+                               f"{secrets.token_hex(4)}")
+        os.replace(target, old)
     os.replace(temp, target)
     _fsync_dir(target.parent)
     if old is not None:
@@ -144,8 +170,14 @@ def replace_dir_atomically(target: str | Path, *,
     >>> sorted(p.name for p in out.iterdir())
     ['.hitl-study-output', 'trials.csv']
     """
-    target = Path(target)
-    check_replaceable(target, legacy_markers)
+    target = Path(os.path.abspath(target))
+    if target == Path.cwd() or target in Path.cwd().parents:
+        raise UserInputError("is the current directory or holds it; choose an output directory "
+                             "below it", path=target)
+    try:
+        check_replaceable(target, legacy_markers)
+    except OSError as exc:  # a name too long, a loop of links ...
+        raise _os_error(exc, target) from None
     temp = _make_parent_and_temp(target)
     try:
         (temp / MARKER).write_text("written by hitl-study; the directory is replaced as a whole\n")

@@ -21,6 +21,9 @@ def test_a_complete_rewrite_leaves_no_stale_file_and_no_temporary_sibling(tmp_pa
     assert sorted(p.name for p in out.iterdir()) == [MARKER, "results.json"]
     assert (out / "results.json").read_text() == "2"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o777 & ~umask  # as mkdir makes it, not mkdtemp's 0o700
 
 
 def test_a_failing_block_leaves_the_previous_output_untouched(tmp_path):
@@ -52,8 +55,9 @@ def test_foreign_files_and_a_file_in_the_way_are_refused_before_anything_is_writ
         pass
     with pytest.raises(UserInputError, match="not a directory"), replace_dir_atomically(mine):
         pass
-    with pytest.raises(UserInputError, match="not a directory"), replace_dir_atomically(mine / "out"):
-        pass
+    with pytest.raises(UserInputError, match="is a file, so it cannot hold"):
+        with replace_dir_atomically(mine / "deeper" / "out"):
+            pass
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
     legacy = tmp_path / "legacy"
     legacy.mkdir()

@@ -23,9 +23,14 @@ def train(
     device: str = typer.Option("cpu", help="torch device (cpu, or cuda where there is one)."),
 ) -> None:
     """Train a diffusion policy from demonstrations and write its checkpoint."""
+    from hitl_study.atomic import check_output_dir
+    from hitl_study.errors import UserInputError
     from hitl_study.policy.presets import resolve_config
     from hitl_study.policy.training import train as train_policy
 
+    if out.is_dir():  # found before training, not at the first checkpoint
+        raise UserInputError("is a directory; --out expects a checkpoint file", path=out)
+    check_output_dir(out.parent)
     policy_config = resolve_config(config)
     result = train_policy(policy_config, demos, out, steps=steps, epochs=epochs, seed=seed, resume=resume,
                           device=device)
@@ -48,8 +53,10 @@ def synthetic_demos(
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing dataset."),
 ) -> None:
     """Write seeded synthetic demonstrations (coloured boxes set the orientation) for trying `train`."""
+    from hitl_study.atomic import check_output_dir
     from hitl_study.policy.synthetic import make_synthetic_demonstrations
 
+    check_output_dir(out)
     path = make_synthetic_demonstrations(out, n_episodes=episodes, steps_per_episode=steps,
                                          points_per_step=points, seed=seed, overwrite=overwrite)
     Console().print(f"wrote {path} ({episodes} episodes x {steps} steps)")
@@ -68,8 +75,10 @@ def record_demos(
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing dataset."),
 ) -> None:
     """Record demonstrations (two passes: run, then replay rendering only the stored frames)."""
+    from hitl_study.atomic import check_output_dir
     from hitl_study.operators.recording import record_demonstrations
 
+    check_output_dir(out)
     result = record_demonstrations(task, out, episodes, seed=seed, frames=frames, source=input_,
                                    max_attempts=max_attempts, keep_failed=keep_failed, overwrite=overwrite)
     console = Console()
@@ -111,8 +120,10 @@ def train_all_command(
     force: bool = typer.Option(False, "--force", help="Retrain policies that exist."),
 ) -> None:
     """Record demonstrations and train the fast policies a protocol needs (stage 1: hitl_d x 3 tasks)."""
+    from hitl_study.atomic import check_output_dir
     from hitl_study.operators.train_all import train_all
 
+    check_output_dir(out)  # before minutes of recording and training
     console = Console()
     train_all(out, methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
               tasks=tuple(t.strip() for t in tasks.split(",") if t.strip()), episodes=episodes,

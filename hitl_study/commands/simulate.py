@@ -21,9 +21,11 @@ def simulate(
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
+    from hitl_study.atomic import check_output_dir
     from hitl_study.operators.simulation import simulate_study
     from hitl_study.study.protocol import load_protocol
 
+    check_output_dir(data)
     load_protocol(protocol)  # bad input fails here, before any worker starts
     sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
     console = Console(stderr=True)
@@ -44,8 +46,14 @@ def validate_participants(
     out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
 ) -> None:
     """Success rate, time and mode switches of simulated participants per task x method."""
+    from hitl_study.atomic import check_output_dir
+    from hitl_study.errors import UserInputError
     from hitl_study.operators.validate import summarize, validate
 
+    if out is not None:  # found before the simulations, not after them
+        if out.is_dir():
+            raise UserInputError("is a directory; --out expects a JSON file", path=out)
+        check_output_dir(out.parent)
     rows = validate(range(seeds), tasks.split(","), methods.split(","), timeout_s=timeout_s,
                     jobs=jobs)
     if out is not None:

@@ -86,6 +86,7 @@ def run(
     single keys: s success, f failure, r required reset, q requested reset, p pause/resume,
     k skip familiarization, a abort; forms are answered here (docs/simulated_participants.md).
     """
+    from hitl_study.atomic import check_output_dir
     from hitl_study.study.protocol import load_protocol
     from hitl_study.study.runner import run_session
     from hitl_study.study.standin import StandInApparatus, StandInRespondent
@@ -97,6 +98,7 @@ def run(
         raise UserInputError(f"--input {input_!r}: expected {', '.join(INPUTS)}")
     if input_ == "keyboard" and not gui:
         raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
+    check_output_dir(data)
     loaded = load_protocol(protocol)
     console = Console(stderr=True)
     experimenter = None
