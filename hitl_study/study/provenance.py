@@ -8,6 +8,7 @@ provenance file can be shared without revealing user names or directory layouts.
 from __future__ import annotations
 
 import hashlib
+import os
 import platform
 import re
 import subprocess
@@ -65,10 +66,11 @@ def portable_path(path: str | Path, roots: Sequence[Path] = ()) -> str:
     if not path.is_absolute():
         return path.as_posix()
     for root in (*roots, REPOSITORY):
-        try:
-            return path.resolve().relative_to(Path(root).resolve()).as_posix()
-        except ValueError:
-            continue
+        # as given first (a symlinked policies/ stays policies/), then with links resolved
+        for inside, base in ((Path(os.path.abspath(path)), Path(os.path.abspath(root))),
+                             (path.resolve(), Path(root).resolve())):
+            if inside.is_relative_to(base):
+                return inside.relative_to(base).as_posix()
     return path.name
 
 
