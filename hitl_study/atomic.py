@@ -96,12 +96,21 @@ def _umask() -> int:
     return mask
 
 
-def _fsync_dir(path: Path) -> None:
+def _fsync(path: Path) -> None:
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def _fsync_tree(path: Path) -> None:
+    """Flush every file and folder below ``path`` to disk: after a power cut the renamed
+    directory holds the files' bytes, not empty files."""
+    for file in path.rglob("*"):
+        if not file.is_symlink():
+            _fsync(file)
+    _fsync(path)
 
 
 def _make_parent_and_temp(target: Path) -> Path:
@@ -121,13 +130,14 @@ def _make_parent_and_temp(target: Path) -> Path:
 
 def _swap_into_place(temp: Path, target: Path) -> None:
     """Rename ``temp`` to ``target``; a previous ``target`` is moved aside first, then removed."""
+    _fsync_tree(temp)
     old = None
     if target.exists():  # aside under a hidden name in the same parent: a rename, nothing copied
         old = target.parent / (f"{_sibling_prefix(target, _OLD_TAG)}{os.getpid()}-"
                                f"{secrets.token_hex(4)}")
         os.replace(target, old)
     os.replace(temp, target)
-    _fsync_dir(target.parent)
+    _fsync(target.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
 

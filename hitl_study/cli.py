@@ -121,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except (PermissionError, IsADirectoryError, NotADirectoryError, FileExistsError) as exc:
         # the environment refused a path a command was given: one line, not a traceback
-        typer.echo(f"error: {exc.filename}: {exc.strerror}", err=True)
+        where = f"{exc.filename}: " if exc.filename else ""
+        typer.echo(f"error: {where}{exc.strerror or exc}", err=True)
         return 2
     # click returns a command's exit code (typer.Exit) in non-standalone mode
     return result if isinstance(result, int) else 0

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -211,9 +212,10 @@ def study_provenance(store: Store) -> dict:
         ``study``, ``protocol_hash`` (the protocol's SHA-256; several joined by ``,`` if sessions ran
         under different versions), ``protocol_paths``, ``hitl_study_versions``, ``packages`` (of the
         latest session), ``exported_at``, and ``sessions`` (participant -> that session's
-        provenance).
+        provenance). No absolute path, also not from sessions recorded before that rule.
     """
-    sessions = store.sessions()
+    sessions = [replace(s, provenance=without_absolute_paths(s.provenance, (store.data_dir,)))
+                for s in store.sessions()]
     hashes = sorted({s.provenance.get("protocol_sha256", "") for s in sessions} - {""})
     return {
         "study": store.get_meta("study"),
@@ -223,8 +225,7 @@ def study_provenance(store: Store) -> dict:
                                       - {""}),
         "packages": sessions[-1].provenance.get("packages", {}) if sessions else {},
         "exported_at": now_iso(),
-        "sessions": {s.participant: without_absolute_paths(s.provenance, (store.data_dir,))
-                     for s in sessions},
+        "sessions": {s.participant: s.provenance for s in sessions},
     }
 
 

@@ -53,15 +53,19 @@ def _export(kill_at: int, data: Path, out: Path) -> int:
     return proc.returncode
 
 
-def _snapshot(out: Path) -> dict[str, bytes] | None:
-    """The output's files; provenance.json without its export time (that differs per run)."""
-    if not out.exists():
+def _files(out: Path) -> dict[str, bytes] | None:
+    """The output's files, byte for byte (None: there is no output)."""
+    return None if not out.exists() else {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+def _without_export_time(files: dict[str, bytes] | None) -> dict[str, bytes] | None:
+    """``files`` with provenance.json's ``exported_at`` left out: the rest of two complete
+    exports of the same store are the same bytes."""
+    if files is None:
         return None
-    files = {p.name: p.read_bytes() for p in out.iterdir()}
-    provenance = json.loads(files.pop("provenance.json"))
+    provenance = json.loads(files["provenance.json"])
     provenance.pop("exported_at")
-    files["provenance.json"] = json.dumps(provenance, sort_keys=True).encode()
-    return files
+    return {**files, "provenance.json": json.dumps(provenance, sort_keys=True).encode()}
 
 
 def _add_participant(data: Path, protocol_file: Path, pid: str) -> None:
@@ -72,16 +76,17 @@ def _add_participant(data: Path, protocol_file: Path, pid: str) -> None:
 
 @pytest.fixture
 def exports(protocol_file, tmp_path, capsys):
-    """(data, out, previous, new): ``out`` holds the export of three participants (``previous``);
-    the store has a fourth since, so a complete export now gives ``new``."""
+    """(data, out, previous, new): ``out`` holds the export of three participants (``previous``,
+    its bytes); the store has a fourth since, so a complete export now gives ``new`` (without
+    its export time)."""
     data, out = tmp_path / "data", tmp_path / "export"
     for pid in ("P01", "P02", "P03"):
         _add_participant(data, protocol_file, pid)
     assert main(["export", "--data", str(data), "--out", str(out)]) == 0
-    previous = _snapshot(out)
+    previous = _files(out)
     _add_participant(data, protocol_file, "P04")
     assert main(["export", "--data", str(data), "--out", str(tmp_path / "expected")]) == 0
-    new = _snapshot(tmp_path / "expected")
+    new = _without_export_time(_files(tmp_path / "expected"))
     assert previous["trials.csv"].count(b"\n") == 1 + 3 * 12
     assert new["trials.csv"].count(b"\n") == 1 + 4 * 12
     return data, out, previous, new
@@ -92,9 +97,9 @@ def test_a_killed_export_leaves_the_previous_complete_export_or_none(exports, tm
     # after the first table, after the last file, after the old export moved aside
     for kill_at in (1, TABLE_WRITES, TABLE_WRITES + 1):
         assert _export(kill_at, data, out) == -signal.SIGKILL
-        assert _snapshot(out) in (previous, None), kill_at
+        assert _files(out) in (previous, None), kill_at  # untouched, byte for byte
     assert _export(0, data, out) == 0  # a complete run after the kills: clean, no leftovers
-    assert _snapshot(out) == new
+    assert _without_export_time(_files(out)) == new
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "data", "expected", "export", "protocol.yaml"]
 
@@ -108,5 +113,6 @@ def test_an_export_killed_at_a_random_moment_leaves_a_complete_export_or_none(ex
         time.sleep(rng.uniform(0.6, 1.6))
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        assert _snapshot(out) in (previous, new, None)
-    assert _export(0, data, out) == 0 and _snapshot(out) == new
+        files = _files(out)
+        assert files in (previous, None) or _without_export_time(files) == new
+    assert _export(0, data, out) == 0 and _without_export_time(_files(out)) == new

@@ -73,3 +73,18 @@ def test_export_writes_methods_csv_and_no_output_holds_an_absolute_path(
                 assert prefix.encode() not in text, (path.name, prefix)
     provenance = json.loads((out / "provenance.json").read_text())
     assert provenance["protocol_paths"] == ["protocol.yaml"]
+
+
+def test_a_session_recorded_before_methods_were_exports_its_method_names(tmp_path, capsys):
+    data = tmp_path / "data"
+    with Store(data) as store:
+        store.set_meta("study", "old_study")
+        store.create_session("P01", "old_study", 0, 0, ["core_beta", "core_alpha"], 1, False,
+                             {"protocol_path": "/home/someone/old.yaml"})
+    assert main(["export", "--data", str(data), "--out", str(tmp_path / "out")]) == 0
+    methods = pd.read_csv(tmp_path / "out" / "methods.csv")
+    assert list(methods.method) == ["core_beta", "core_alpha"]
+    assert methods.controller.isna().all() and methods.task.isna().all()
+    provenance = json.loads((tmp_path / "out" / "provenance.json").read_text())
+    assert provenance["sessions"]["P01"]["protocol_path"] == "old.yaml"
+    assert provenance["protocol_paths"] == ["old.yaml"]
