@@ -51,6 +51,32 @@ def test_a_missing_argument_option_or_command_is_one_line(path, capsys):
     assert line.startswith(f"error: {' '.join(path)}: Missing ")
 
 
+def _number_options():
+    """(command path, option, bad value) for every int or float option of every command."""
+    for path, command in COMMANDS:
+        for param in command.params:
+            kind = str(param.bare_type())
+            if param.param_type_name == "option" and kind in ("int", "float"):
+                for bad in ("x", "1e999x", "") + (("1.5",) if kind == "int" else ()):
+                    yield path, param.opts[0], bad
+
+
+NUMBER_CASES = list(_number_options())
+
+
+@pytest.mark.parametrize("path, option, bad", NUMBER_CASES,
+                         ids=[f"{' '.join(p)} {o} {b!r}" for p, o, b in NUMBER_CASES])
+def test_a_number_option_given_text_is_one_line(path, option, bad, capsys):
+    # given first, it is converted before any missing argument is noticed
+    assert_refused([*path, option, bad], capsys, mentions=(f"Invalid value for '{option}'",))
+
+
+def test_the_walk_finds_the_number_options():
+    assert {(" ".join(p), o) for p, o, _ in NUMBER_CASES} >= {
+        ("simulate", "--participants"), ("simulate", "--jobs"), ("run", "--tick-sleep-s"),
+        ("survey", "--seed"), ("train-all", "--steps")}
+
+
 @pytest.mark.parametrize("argv, mentions", [
     (["--no-such-option"], ("No such option",)),
     (["no-such-command"], ("No such command 'no-such-command'",)),
