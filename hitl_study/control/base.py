@@ -333,7 +333,8 @@ def make_controller(name: str, **params: Any) -> Controller:
     UserInputError
         Unknown controller name, unknown parameter, or a bad parameter value (named).
     """
-    return CONTROLLERS.get(name)(controller_config(name, **params))
+    config = controller_config(name, **params)  # first: it names an unknown controller
+    return CONTROLLERS.get(name)(config)
 
 
 def controller_config(name: str, **params: Any) -> ControllerConfig:
