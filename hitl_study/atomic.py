@@ -59,18 +59,48 @@ def check_output_dir(path: str | Path) -> None:
     ends in a traceback at its first write.
     """
     path = Path(path)
-    for existing in (path, *path.parents):
+    if path.exists() and not path.is_dir():
+        raise UserInputError("is a file; expected a directory", path=path)
+    _check_parents(path)
+
+
+def _check_parents(path: Path) -> None:
+    """Refuse ``path`` if the nearest of its parents that exists is a file."""
+    for existing in path.parents:
         if existing.exists():
             if not existing.is_dir():
-                what = ("is a file; expected a directory" if existing == path
-                        else f"is a file, so it cannot hold {path}")
-                raise UserInputError(what, path=existing)
+                raise UserInputError(f"is a file, so it cannot hold {path}", path=existing)
             return
 
 
-def check_replaceable(target: Path, legacy_markers: Sequence[str] = ()) -> None:
-    """Raise ``UserInputError`` unless ``target`` is absent, empty, or an output made here."""
+def check_output_file(path: str | Path, what: str = "a file") -> None:
+    """Refuse (``UserInputError``) an output file that is a directory or lies inside a file."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserInputError(f"is a directory; expected {what}", path=path)
+    _check_parents(path)
+
+
+def check_replaceable(target: str | Path, legacy_markers: Sequence[str] = ()) -> None:
+    """Raise ``UserInputError`` unless :func:`replace_dir_atomically` may replace ``target``.
+
+    It may if ``target`` is absent (and no parent is a file), empty, or an output made here,
+    writable, and neither the current directory nor one holding it. Callers may check early,
+    before slow work; :func:`replace_dir_atomically` checks again.
+    """
+    target = Path(os.path.abspath(target))
+    if target == Path.cwd() or target in Path.cwd().parents:
+        raise UserInputError("is the current directory or holds it; choose an output directory "
+                             "below it", path=target)
+    try:
+        _check_target(target, legacy_markers)
+    except OSError as exc:  # a name too long, a loop of links ...
+        raise _os_error(exc, target) from None
+
+
+def _check_target(target: Path, legacy_markers: Sequence[str]) -> None:
     if not target.exists() and not target.is_symlink():
+        check_output_dir(target)
         return
     if target.is_symlink() or not target.is_dir():
         raise UserInputError("exists and is not a directory; expected an output directory",
@@ -114,7 +144,6 @@ def _fsync_tree(path: Path) -> None:
 
 
 def _make_parent_and_temp(target: Path) -> Path:
-    check_output_dir(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         _remove_leftovers(target)
@@ -181,13 +210,7 @@ def replace_dir_atomically(target: str | Path, *,
     ['.hitl-study-output', 'trials.csv']
     """
     target = Path(os.path.abspath(target))
-    if target == Path.cwd() or target in Path.cwd().parents:
-        raise UserInputError("is the current directory or holds it; choose an output directory "
-                             "below it", path=target)
-    try:
-        check_replaceable(target, legacy_markers)
-    except OSError as exc:  # a name too long, a loop of links ...
-        raise _os_error(exc, target) from None
+    check_replaceable(target, legacy_markers)
     temp = _make_parent_and_temp(target)
     try:
         (temp / MARKER).write_text("written by hitl-study; the directory is replaced as a whole\n")

@@ -6,6 +6,7 @@ Every command parses its options, calls library functions and prints. Bad input 
 
 from __future__ import annotations
 
+import errno
 import sys
 from importlib import import_module
 
@@ -18,6 +19,10 @@ try:  # the pinned typer bundles its own click; its exceptions are not click's
     from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 except ImportError:  # a typer that uses the click package
     from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+
+# OSErrors that are about the paths and disks a person gave, not bugs: one line, exit status 2.
+ENVIRONMENT_ERRORS = (PermissionError, IsADirectoryError, NotADirectoryError, FileExistsError)
+ENVIRONMENT_ERRNOS = (errno.ENOSPC, errno.EROFS, errno.ENAMETOOLONG, errno.EDQUOT)
 
 app = typer.Typer(
     name="hitl-study",
@@ -119,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     except ClickException as exc:  # a file click could not open, ...
         typer.echo(f"error: {_usage_line(exc)}", err=True)
         return 2
-    except (PermissionError, IsADirectoryError, NotADirectoryError, FileExistsError) as exc:
+    except OSError as exc:
+        if not isinstance(exc, ENVIRONMENT_ERRORS) and exc.errno not in ENVIRONMENT_ERRNOS:
+            raise
         # the environment refused a path a command was given: one line, not a traceback
         where = f"{exc.filename}: " if exc.filename else ""
         typer.echo(f"error: {where}{exc.strerror or exc}", err=True)

@@ -28,6 +28,9 @@ def bench(
     quick: bool = typer.Option(False, help="Fewer repetitions (a smoke run)."),
 ) -> None:
     """Measure speed figures (side by side where they compare) and write them as JSON."""
+    from hitl_study.atomic import check_output_file
+
+    check_output_file(out, "a JSON file")  # before the benchmarks, not after them
     console = Console(stderr=True)
     results: dict = {"version": __version__, "machine": platform.platform(), "sections": {}}
     for section, module_name in BENCH_MODULES.items():

@@ -23,14 +23,12 @@ def train(
     device: str = typer.Option("cpu", help="torch device (cpu, or cuda where there is one)."),
 ) -> None:
     """Train a diffusion policy from demonstrations and write its checkpoint."""
-    from hitl_study.atomic import check_output_dir
-    from hitl_study.errors import UserInputError
+    from hitl_study.atomic import check_output_file
+
+    check_output_file(out, "a checkpoint file")  # before training, not at the first checkpoint
     from hitl_study.policy.presets import resolve_config
     from hitl_study.policy.training import train as train_policy
 
-    if out.is_dir():  # found before training, not at the first checkpoint
-        raise UserInputError("is a directory; --out expects a checkpoint file", path=out)
-    check_output_dir(out.parent)
     policy_config = resolve_config(config)
     result = train_policy(policy_config, demos, out, steps=steps, epochs=epochs, seed=seed, resume=resume,
                           device=device)
@@ -76,9 +74,10 @@ def record_demos(
 ) -> None:
     """Record demonstrations (two passes: run, then replay rendering only the stored frames)."""
     from hitl_study.atomic import check_output_dir
-    from hitl_study.operators.recording import record_demonstrations
 
     check_output_dir(out)
+    from hitl_study.operators.recording import record_demonstrations
+
     result = record_demonstrations(task, out, episodes, seed=seed, frames=frames, source=input_,
                                    max_attempts=max_attempts, keep_failed=keep_failed, overwrite=overwrite)
     console = Console()
@@ -121,9 +120,10 @@ def train_all_command(
 ) -> None:
     """Record demonstrations and train the fast policies a protocol needs (stage 1: hitl_d x 3 tasks)."""
     from hitl_study.atomic import check_output_dir
-    from hitl_study.operators.train_all import train_all
 
     check_output_dir(out)  # before minutes of recording and training
+    from hitl_study.operators.train_all import train_all
+
     console = Console()
     train_all(out, methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
               tasks=tuple(t.strip() for t in tasks.split(",") if t.strip()), episodes=episodes,

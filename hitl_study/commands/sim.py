@@ -40,7 +40,10 @@ def preview(
     """Render the camera view and a top view of one layout (PNG + JSON)."""
     from hitl_study.sim.preview import render_preview
 
+    from hitl_study.atomic import check_output_file
+
     if out.suffix.lower() != ".png":
         raise UserInputError(f"--out {out}: expected a .png file name")
+    check_output_file(out, "a .png file")
     data = render_preview(task, out, seed=seed, region=region)
     Console().print(f"wrote {data['png']} and {data['json']}")

@@ -46,14 +46,11 @@ def validate_participants(
     out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
 ) -> None:
     """Success rate, time and mode switches of simulated participants per task x method."""
-    from hitl_study.atomic import check_output_dir
-    from hitl_study.errors import UserInputError
+    from hitl_study.atomic import check_output_file
     from hitl_study.operators.validate import summarize, validate
 
     if out is not None:  # found before the simulations, not after them
-        if out.is_dir():
-            raise UserInputError("is a directory; --out expects a JSON file", path=out)
-        check_output_dir(out.parent)
+        check_output_file(out, "a JSON file")
     rows = validate(range(seeds), tasks.split(","), methods.split(","), timeout_s=timeout_s,
                     jobs=jobs)
     if out is not None:

@@ -14,6 +14,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from hitl_study.atomic import check_output_file
 from hitl_study.cli import app
 from hitl_study.errors import UserInputError
 
@@ -42,10 +43,7 @@ def _check_out(out: Path) -> None:
     if out.suffix.lower() not in OUT_SUFFIXES:
         raise UserInputError(f"--out {str(out)!r}: expected a file ending in .json or .csv "
                              "(answers are written in that format)")
-    if out.is_dir():
-        raise UserInputError("is a directory; --out expects a .json or .csv file", path=out)
-    if out.parent.exists() and not out.parent.is_dir():
-        raise UserInputError("is not a directory", path=out.parent)
+    check_output_file(out, "a .json or .csv file")
     if out.suffix.lower() == ".csv" and out.exists():
         raise UserInputError("this form is already finished; choose another --out", path=out)
 

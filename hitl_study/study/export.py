@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from hitl_study import constants as C
-from hitl_study.atomic import replace_dir_atomically
+from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.csv_safe import write_csv
 from hitl_study.errors import UserInputError
 from hitl_study.study.provenance import without_absolute_paths
@@ -234,7 +234,8 @@ def _like_the_csv(frame: pd.DataFrame) -> pd.DataFrame:
     return pd.read_csv(io.StringIO(frame.to_csv(index=False)), low_memory=False)
 
 
-def _check_inputs(data_dir: Path, fmt: str) -> None:
+def _check_inputs(data_dir: Path, fmt: str, out: Path) -> None:
+    check_replaceable(out, legacy_markers=(DICTIONARY_FILE,))  # before the store is opened
     if fmt not in FORMATS:
         raise UserInputError(f"--format {fmt!r}: expected {' or '.join(FORMATS)}")
     if not data_dir.is_dir():
@@ -278,8 +279,8 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
         written; raised before anything is written.
     """
     data_dir = Path(data_dir)
-    _check_inputs(data_dir, fmt)
     out = Path(out_dir) if out_dir is not None else data_dir / "export"
+    _check_inputs(data_dir, fmt, out)
     with Store(data_dir) as store:
         tables = read_tables(store)
         provenance = study_provenance(store)

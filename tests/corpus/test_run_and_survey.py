@@ -47,7 +47,7 @@ def test_run_with_a_data_directory_that_is_a_file(where, protocol, tmp_path, cap
     (["--out", "{tmp}/a"], (".json or .csv",)),
     (["--out", "{tmp}/a.json.gz"], (".json or .csv",)),
     (["--out", "{tmp}/dir.json"], ("is a directory",)),
-    (["--out", "{tmp}/f/a.json"], ("is not a directory",)),
+    (["--out", "{tmp}/f/a.json"], ("is a file, so it cannot hold",)),
     (["--out", "{tmp}/a.json", "--option", "weighted"], ("NAME=true or NAME=false",)),
     (["--out", "{tmp}/a.json", "--option", "weighted=yes"], ("NAME=true or NAME=false",)),
     (["--out", "{tmp}/a.json", "--seed", "x"], ("Invalid value for '--seed'",)),
