@@ -9,6 +9,10 @@ never stale files of an earlier run beside new ones.
 The target is replaced as a whole, so it must be a directory this toolkit wrote: one holding
 :data:`MARKER` (or, for outputs written before the marker existed, one of ``legacy_markers``), or
 an empty one. Anything else is refused, so ``--out .`` can never delete a user's files.
+
+:func:`check_output_dir`, :func:`check_output_file` and :func:`check_replaceable` let a command
+refuse an output in the way (a file where a directory is due, a directory where a file is) with
+one line before any slow work.
 """
 
 from __future__ import annotations
