@@ -25,8 +25,10 @@ def neutralise_cell(value: object) -> object:
 
     Examples
     --------
-    >>> neutralise_cell("=HYPERLINK(\"http://x\")"), neutralise_cell("-0.5"), neutralise_cell(-2)
-    ('\\'=HYPERLINK("http://x")', '-0.5', -2)
+    >>> neutralise_cell("=1+1"), neutralise_cell("@SUM(A1)"), neutralise_cell("ok")
+    ("'=1+1", "'@SUM(A1)", 'ok')
+    >>> neutralise_cell("-0.5"), neutralise_cell(-2)
+    ('-0.5', -2)
     """
     if isinstance(value, str) and value.startswith(FORMULA_START) \
             and not _PLAIN_NUMBER.fullmatch(value):
