@@ -21,7 +21,7 @@ from hitl_study import constants as C
 from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.csv_safe import write_csv
 from hitl_study.errors import UserInputError
-from hitl_study.study.provenance import without_absolute_paths
+from hitl_study.portable import without_absolute_paths
 from hitl_study.study.store import DB_NAME, Store, now_iso
 
 FORMATS = ("csv", "parquet")

@@ -1,30 +1,24 @@
 """Provenance of a session: what ran, from which files, with which software.
 
-Paths are recorded relative to the study's data directory or the repository, never absolute (a
-path outside both keeps only its file name; its SHA-256 still identifies the file), so that a
-provenance file can be shared without revealing user names or directory layouts.
+Paths are recorded relative to the study's data directory or the repository, never absolute
+(:mod:`hitl_study.portable`).
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import platform
-import re
 import subprocess
 import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
 
-import hitl_study
 from hitl_study import __version__
 from hitl_study.control.base import controller_config
 from hitl_study.errors import UserInputError
+from hitl_study.portable import portable_path, without_absolute_paths
 from hitl_study.registry import CONTROLLERS
-
-REPOSITORY = Path(hitl_study.__file__).resolve().parents[1]
 
 # Packages whose versions can change a result.
 TRACKED_PACKAGES = ("numpy", "scipy", "pandas", "pingouin", "pybullet", "torch", "diffusers")
@@ -55,39 +49,6 @@ def git_commit(path: Path) -> str | None:
         return commit.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
-
-
-def portable_path(path: str | Path, roots: Sequence[Path] = ()) -> str:
-    """``path`` relative to the first of ``roots`` (then the repository) that holds it.
-
-    A relative path is kept; an absolute one under no root keeps only its file name.
-    """
-    path = Path(path)
-    if not path.is_absolute():
-        return path.as_posix()
-    for root in (*roots, REPOSITORY):
-        # as given first (a symlinked policies/ stays policies/), then with links resolved
-        for inside, base in ((Path(os.path.abspath(path)), Path(os.path.abspath(root))),
-                             (path.resolve(), Path(root).resolve())):
-            if inside.is_relative_to(base):
-                return inside.relative_to(base).as_posix()
-    return path.name
-
-
-# An absolute POSIX path at the start of a string or after a space ("expected /home/x/p.pt; ...").
-_EMBEDDED_PATH = re.compile(r"(?:(?<=\s)|^)/[^\s;,'\"()]+")
-
-
-def without_absolute_paths(value: Any, roots: Sequence[Path] = ()) -> Any:
-    """A copy of a JSON-like ``value`` whose absolute paths (whole or inside a text) are made
-    portable (:func:`portable_path`)."""
-    if isinstance(value, dict):
-        return {k: without_absolute_paths(v, roots) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [without_absolute_paths(v, roots) for v in value]
-    if isinstance(value, str):
-        return _EMBEDDED_PATH.sub(lambda m: portable_path(m.group(0), roots), value)
-    return value
 
 
 def file_sha256(path: Path) -> str:
