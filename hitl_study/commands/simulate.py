@@ -21,9 +21,11 @@ def simulate(
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
+    from hitl_study.atomic import check_output_dir
     from hitl_study.operators.simulation import simulate_study
     from hitl_study.study.preflight import validate_protocol
 
+    check_output_dir(data)
     validate_protocol(protocol)  # bad input fails here, before any worker or store starts
     sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
     console = Console(stderr=True)
@@ -44,8 +46,11 @@ def validate_participants(
     out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
 ) -> None:
     """Success rate, time and mode switches of simulated participants per task x method."""
+    from hitl_study.atomic import check_output_file
     from hitl_study.operators.validate import summarize, validate
 
+    if out is not None:  # found before the simulations, not after them
+        check_output_file(out, "a JSON file")
     rows = validate(range(seeds), tasks.split(","), methods.split(","), timeout_s=timeout_s,
                     jobs=jobs)
     if out is not None:

@@ -16,6 +16,7 @@ from hitl_study.errors import UserInputError
 protocol_app = typer.Typer(help="Check protocols and show counterbalanced orders.", no_args_is_help=True)
 app.add_typer(protocol_app, name="protocol")
 
+INPUTS = ("keyboard", "gamepad", "standin")
 DATA_OPTION = typer.Option(..., "--data", help="Study data directory (created when missing).")
 
 
@@ -74,9 +75,10 @@ def run(
     participant: str = typer.Option(..., "--participant", help="Pseudonymous participant id."),
     data: Path = DATA_OPTION,
     resume: bool = typer.Option(False, "--resume", help="Continue this participant's unfinished session."),
-    input_: str = typer.Option(
-        "standin", "--input",
-        help="keyboard (PyBullet window), gamepad (pygame), or standin (the core's deterministic stand-in)."),
+    input_: str | None = typer.Option(
+        None, "--input",
+        help=f"Required, one of {', '.join(INPUTS)}: keyboard (PyBullet window), gamepad (pygame), "
+             "or standin (the core's deterministic stand-in: a synthetic participant)."),
     gui: bool = typer.Option(False, "--gui", help="Open the PyBullet viewer (keyboard/gamepad input)."),
     mapping: str = typer.Option("extreme3d", "--mapping", help="Gamepad mapping name or YAML file."),
     skip_familiarization: bool = typer.Option(False, help="Skip familiarization (piloting)."),
@@ -88,16 +90,20 @@ def run(
     single keys: s success, f failure, r required reset, q requested reset, p pause/resume,
     k skip familiarization, a abort; forms are answered here (docs/simulated_participants.md).
     """
+    from hitl_study.atomic import check_output_dir
     from hitl_study.study.participant_id import check_participant_id
     from hitl_study.study.preflight import validate_protocol
     from hitl_study.study.runner import run_session
     from hitl_study.study.standin import StandInApparatus, StandInRespondent
     from hitl_study.study.store import Store
 
-    if input_ not in ("standin", "keyboard", "gamepad"):
-        raise UserInputError(f"--input {input_!r}: expected keyboard, gamepad or standin")
+    if input_ is None:  # never a silent stand-in: it would write a synthetic participant
+        raise UserInputError(f"run: Missing option '--input': choose {', '.join(INPUTS)}")
+    if input_ not in INPUTS:
+        raise UserInputError(f"--input {input_!r}: expected {', '.join(INPUTS)}")
     if input_ == "keyboard" and not gui:
         raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
+    check_output_dir(data)
     loaded = validate_protocol(protocol)  # everything checked before the store is opened
     participant = check_participant_id(participant, loaded.protocol.participant_id_pattern,
                                        warn=lambda line: typer.echo(f"warning: {line}", err=True))
@@ -151,14 +157,16 @@ def run(
 @app.command("export")
 def export(
     data: Path = DATA_OPTION,
-    out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export)."),
+    out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export); "
+                             "replaced as a whole, so new, empty or an earlier export."),
     fmt: str = typer.Option("csv", "--format", help="csv or parquet."),
 ) -> None:
-    """Write tidy tables (trials, answers, scores, sessions) and a data dictionary."""
+    """Write tidy tables (trials, answers, scores, sessions, methods) and a data dictionary.
+
+    The output directory is replaced as a whole when every file is written (docs/study.md).
+    """
     from hitl_study.study.export import export_study
 
-    if not data.exists():
-        raise UserInputError("no such directory", path=data)
     written = export_study(data, out, fmt)
     for name, rows in written["rows"].items():
         typer.echo(f"{name}: {rows} rows -> {written[name]}")

@@ -286,6 +286,15 @@ class Controller(ABC):
         file). The base loads nothing.
         """
 
+    @classmethod
+    def checkpoint_for(cls, config: ControllerConfig, task: str) -> Any:
+        """The trained-weights file this controller loads for ``task`` (a Path), or None.
+
+        Recorded in each session's provenance. Controllers that load a checkpoint override it
+        and raise ``UserInputError`` when the file is missing.
+        """
+        return None
+
     def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
         """Hook for controllers that read the simulated scene; the base reads nothing.
 

@@ -1,14 +1,23 @@
-"""Provenance of a session: what ran, from which files, with which software."""
+"""Provenance of a session: what ran, from which files, with which software.
+
+Paths are recorded relative to the study's data directory or the repository, never absolute
+(:mod:`hitl_study.portable`).
+"""
 
 from __future__ import annotations
 
+import hashlib
 import platform
 import subprocess
 import sys
+from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from hitl_study import __version__
+from hitl_study.control.base import controller_config
+from hitl_study.errors import UserInputError
+from hitl_study.portable import portable_path, without_absolute_paths
 
 # Packages whose versions can change a result.
 TRACKED_PACKAGES = ("numpy", "scipy", "pandas", "pingouin", "pybullet", "torch", "diffusers")
@@ -41,22 +50,79 @@ def git_commit(path: Path) -> str | None:
         return None
 
 
-def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int) -> dict:
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def checkpoint_record(path: Path, roots: Sequence[Path] = ()) -> dict:
+    """Path, SHA-256 and training provenance (demos, steps, seed ...) of a policy checkpoint."""
+    from hitl_study.policy.checkpoint import load_checkpoint  # torch: only when one is used
+
+    training = load_checkpoint(path).get("provenance", {})
+    return {"path": portable_path(path, roots), "sha256": file_sha256(path),
+            "training": without_absolute_paths(training, roots)}
+
+
+def method_provenance(protocol, roots: Sequence[Path] = ()) -> list[dict]:
+    """Each method's controller, resolved config and, per task, the checkpoint it loads.
+
+    Returns
+    -------
+    list of dict
+        Keys ``method``, ``controller``, ``params`` (every config field, defaults filled in),
+        ``checkpoints`` (task -> :func:`checkpoint_record`, or ``{"path": None, "missing":
+        message}`` where the file is not there yet; empty for controllers without one).
+    """
+    records = []
+    for method in protocol.methods:
+        controller_class, config = controller_config(method.controller, method.params)
+        checkpoints = {}
+        for task in protocol.tasks:
+            try:
+                path = controller_class.checkpoint_for(config, task.task)
+            except UserInputError as exc:
+                checkpoints[task.id] = {"path": None,
+                                        "missing": without_absolute_paths(exc.message, roots)}
+                continue
+            if path is not None:
+                checkpoints[task.id] = checkpoint_record(Path(path), roots)
+        records.append({"method": method.id, "controller": method.controller,
+                        "params": without_absolute_paths(config.as_dict(), roots),
+                        "checkpoints": checkpoints})
+    return records
+
+
+def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int,
+                       data_dir: Path | None = None) -> dict:
     """The provenance record stored with a new session.
+
+    Parameters
+    ----------
+    loaded : LoadedProtocol
+    counterbalance_row, slot, seed : int
+    data_dir : Path, optional
+        The study's data directory: paths under it are recorded relative to it.
 
     Returns
     -------
     dict
         Keys ``hitl_study_version``, ``protocol_path``, ``protocol_sha256``, ``counterbalance_row``,
-        ``slot``, ``seed``, ``git_commit``, ``python``, ``platform``, ``packages``.
+        ``slot``, ``seed``, ``methods`` (:func:`method_provenance`), ``git_commit``, ``python``,
+        ``platform``, ``packages``. No absolute paths.
     """
+    roots = () if data_dir is None else (Path(data_dir),)
     return {
         "hitl_study_version": __version__,
-        "protocol_path": str(loaded.path),
+        "protocol_path": portable_path(loaded.path, roots),
         "protocol_sha256": loaded.sha256,
         "counterbalance_row": counterbalance_row,
         "slot": slot,
         "seed": seed,
+        "methods": method_provenance(loaded.protocol, roots),
         "git_commit": git_commit(Path(__file__).resolve().parent),
         "python": sys.version.split()[0],
         "platform": platform.platform(),

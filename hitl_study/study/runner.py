@@ -155,7 +155,8 @@ def _new_session(store: Store, loaded: LoadedProtocol, participant: str, synthet
     seed = session_seed(protocol, participant)
     methods = [m.id for m in protocol.methods]
     # computed once, outside the write transaction (it asks git for the commit)
-    base = session_provenance(loaded, counterbalance_row=-1, slot=-1, seed=seed)
+    base = session_provenance(loaded, counterbalance_row=-1, slot=-1, seed=seed,
+                              data_dir=store.data_dir)
 
     def assign(slot: int) -> tuple[list[str], int, dict]:
         order, row = method_order(methods, protocol.counterbalancing.scheme, slot,
