@@ -9,6 +9,7 @@ import pandas as pd
 
 from hitl_study.cli import main
 from hitl_study.policy.checkpoint import save_checkpoint
+from hitl_study.policy.presets import make_config
 from hitl_study.study.protocol import load_protocol
 from hitl_study.study.runner import run_session
 from hitl_study.study.standin import StandInApparatus, StandInRespondent
@@ -21,7 +22,8 @@ TRAINING = {"demos_path": "/root/demos/hitl_d_core_reach.zarr", "demos_sha256": 
 def _policy_study(tmp_path, protocol_file):
     data = tmp_path / "data"
     checkpoint = save_checkpoint(data / "policies" / "hitl_d_core_reach.pt",
-                                 {"config": {}, "model": {}, "provenance": TRAINING})
+                                 {"config": make_config("hitl_d", "fast").to_dict(), "model": {},
+                                  "provenance": TRAINING})
     text = protocol_file.read_text().replace(
         "  - controller: core_gamma\n",
         f"  - controller: hitl_d\n    params: {{policy_dir: {data / 'policies'}, policy_hz: 5}}\n")
@@ -79,8 +81,10 @@ def test_a_session_recorded_before_methods_were_exports_its_method_names(tmp_pat
     data = tmp_path / "data"
     with Store(data) as store:
         store.set_meta("study", "old_study")
-        store.create_session("P01", "old_study", 0, 0, ["core_beta", "core_alpha"], 1, False,
-                             {"protocol_path": "/home/someone/old.yaml"})
+        store.register_session(
+            "P01", "old_study", seed=1, synthetic=False,
+            assign=lambda slot: (["core_beta", "core_alpha"], 0,
+                                 {"protocol_path": "/home/someone/old.yaml"}))
     assert main(["export", "--data", str(data), "--out", str(tmp_path / "out")]) == 0
     methods = pd.read_csv(tmp_path / "out" / "methods.csv")
     assert list(methods.method) == ["core_beta", "core_alpha"]
