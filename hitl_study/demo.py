@@ -40,7 +40,9 @@ def run(out: Path = Path("demo_output")) -> int:
         ["simulate", str(PROTOCOL), "--participants", str(PARTICIPANTS), "--data", str(data),
          "--jobs", "2"],
         ["export", "--data", str(data)],
-        ["analyze", "--data", str(data / "export"), "--out", str(out / "analysis")],
+        # simulated participants: analysed only when asked for, and the report says so
+        ["analyze", "--data", str(data / "export"), "--out", str(out / "analysis"),
+         "--include-synthetic"],
     ]
     for args in steps:
         console.rule(f"hitl-study {' '.join(args)}")

@@ -93,10 +93,13 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
                 tables[effsize] = pg.rm_anova(data=complete, dv=N.VALUE, within=within,
                                               subject=C.PARTICIPANT, detailed=True,
                                               correction=True, effsize=effsize)
-        except (ZeroDivisionError, ValueError, np.linalg.LinAlgError) as exc:
-            # e.g. Mauchly's test with too few participants for the number of cells
-            result["error"] = (f"not computable with n = {result['n']} participants "
-                               f"({type(exc).__name__}: {exc})")
+        except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
+            # e.g. Mauchly's test with too few participants for the number of cells; the
+            # exception's own text is not for a paper, so the reason is said in words
+            cells_per = len(methods) * max(len(tasks), 1)
+            result["error"] = (f"not computable with n = {result['n']} participants for "
+                               f"{cells_per} cells (the sphericity test and corrections need "
+                               "more participants, or the values do not vary)")
             return result
     np2, ng2 = tables["np2"], tables["ng2"]
     error_df = None
@@ -109,11 +112,13 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
         df2 = float(row["ddof2"]) if error_df is None else error_df
         eps = _num(row.get("eps"))  # None when undefined (zero variance)
         eps = None if eps is None else min(eps, 1.0)
-        p_unc = _num(row.get("p_unc"))  # pingouin drops all-NaN columns (zero variance)
-        p_gg = _num(row.get("p_GG_corr"))
+        f_value = _num(row.get("F"))
+        # F is infinite or undefined when the error term has no variance: then no p either
+        p_unc = None if f_value is None else _num(row.get("p_unc"))
+        p_gg = None if f_value is None else _num(row.get("p_GG_corr"))
         result["effects"].append({
             N.EFFECT: _effect_name(row["Source"]),
-            "F": _num(row.get("F")), "df1": df1, "df2": df2, "p": p_unc,
+            "F": f_value, "df1": df1, "df2": df2, "p": p_unc,
             "eps": eps, "p_gg": p_unc if p_gg is None else p_gg,
             "df1_gg": None if eps is None else df1 * eps,
             "df2_gg": None if eps is None else df2 * eps,
@@ -122,6 +127,35 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
             "sphericity": None if pd.isna(row.get("sphericity")) else bool(row.get("sphericity")),
         })
     return result
+
+
+NO_PAIRS = "fewer than 2 participants with both values"
+NO_VARIANCE = "the paired differences have zero variance"
+
+
+def _paired_t(pairs: pd.DataFrame, n: int, entry: dict) -> dict:
+    """One paired t test; ``note`` says why t, p and dz are None when they are not computable."""
+    entry.update({"mean_focal": None, "mean_baseline": None, "mean_diff": None, "t": None,
+                  "df": None, "p": None, "dz": None, "note": None})
+    if n:
+        entry.update(mean_focal=float(pairs["focal"].mean()),
+                     mean_baseline=float(pairs["baseline"].mean()),
+                     mean_diff=float((pairs["focal"] - pairs["baseline"]).mean()))
+    if n < 2:
+        entry["note"] = NO_PAIRS
+        return entry
+    diff = (pairs["focal"] - pairs["baseline"]).to_numpy(dtype=float)
+    # a constant difference has no sampling variance: t would be infinite (or 0/0) and p = 0,
+    # which would read as significant; it is not a test result, so none is given
+    if np.allclose(diff, diff[0], rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(diff).max()))):
+        entry.update(df=n - 1, note=NO_VARIANCE)
+        return entry
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # scipy internals (pandas deprecations)
+        res = stats.ttest_rel(pairs["focal"], pairs["baseline"])
+    entry.update(t=_num(res.statistic), df=n - 1, p=_num(res.pvalue),
+                 dz=_num(diff.mean() / diff.std(ddof=1)))
+    return entry
 
 
 def paired_posthoc(
@@ -143,7 +177,8 @@ def paired_posthoc(
     -------
     list of dict
         One per row x baseline: ``metric, row, focal, baseline, n, mean_focal, mean_baseline,
-        mean_diff, t, df, p, p_adj, correction, dz, better, significant, dropped``. ``better``
+        mean_diff, t, df, p, p_adj, correction, dz, better, significant, dropped, note``
+        (``note``: why t, p and dz are None, e.g. zero variance of the differences). ``better``
         is direction aware (lower or higher is better per ``better``); ``significant`` means
         ``p_adj < alpha`` *and* better.
     """
@@ -154,21 +189,9 @@ def paired_posthoc(
         for baseline in baselines:
             pairs, dropped = paired(f_values, row_values(cells, baseline, row, tasks), focal, baseline)
             n = len(pairs)
-            entry = {"metric": metric, "test": "paired_t", "row": row, "focal": focal,
-                     "baseline": baseline, "n": n, N.DROPPED: dropped,
-                     "mean_focal": None, "mean_baseline": None, "mean_diff": None,
-                     "t": None, "df": None, "p": None, "dz": None}
-            if n >= 2:
-                diff = pairs["focal"] - pairs["baseline"]
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
-                    res = stats.ttest_rel(pairs["focal"], pairs["baseline"])
-                sd = float(diff.std(ddof=1))
-                entry.update(mean_focal=float(pairs["focal"].mean()),
-                             mean_baseline=float(pairs["baseline"].mean()),
-                             mean_diff=float(diff.mean()), t=_num(res.statistic), df=n - 1,
-                             p=_num(res.pvalue), dz=_num(diff.mean() / sd) if sd > 0 else None)
-            family.append(entry)
+            family.append(_paired_t(pairs, n, {
+                "metric": metric, "test": "paired_t", "row": row, "focal": focal,
+                "baseline": baseline, "n": n, N.DROPPED: dropped}))
         for entry, p_adj in zip(family, adjust([e["p"] for e in family], correction)):
             diff = entry["mean_diff"]
             is_better = diff is not None and (diff < 0 if better == "lower" else diff > 0)

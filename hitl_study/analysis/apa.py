@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 MISSING = "n/a"
+NOT_COMPUTABLE = "not computable"
 
 
 def _ok(value) -> bool:
@@ -60,6 +61,8 @@ def anova_effect(effect: dict) -> str:
     ...               "df1_gg": 1.454, "df2_gg": 13.089, "np2": .584})
     'F(1.45, 13.09) = 12.63, p = .002, ηp² = .58, ε = .73'
     """
+    if not _ok(effect.get("F")):
+        return f"{NOT_COMPUTABLE} (no variance within participants to test against)"
     corrected = _ok(effect.get("eps")) and effect["df1"] > 1
     if corrected:
         head = f"F({dof(effect['df1_gg'])}, {dof(effect['df2_gg'])})"
@@ -72,31 +75,47 @@ def anova_effect(effect: dict) -> str:
 
 
 def paired_t(entry: dict) -> str:
-    """``t(11) = -3.21, p = .008, dz = -0.93`` (p adjusted when a correction was applied)."""
+    """``t(11) = -3.21, p = .008, dz = -0.93`` (p adjusted when a correction was applied).
+
+    Without a t value (too few pairs, zero variance of the differences): ``not computable
+    (reason)``, with no p.
+    """
+    if not _ok(entry.get("t")):
+        return f"{NOT_COMPUTABLE} ({entry.get('note') or 'too few pairs'})"
     p = entry.get("p_adj", entry["p"])
     return (f"t({dof(entry['df'])}) = {number(entry['t'])}, {p_value(p)}, "
             f"dz = {number(entry['dz'])}")
 
 
 def cochran(entry: dict) -> str:
-    """``Q(2) = 6.71, p = .035``."""
+    """``Q(2) = 6.71, p = .035``; ``not computable (...)`` when Q is undefined."""
+    if not _ok(entry.get("Q")):
+        return f"Q {NOT_COMPUTABLE} (too few complete blocks, or success does not vary)"
     return f"Q({dof(entry['df'])}) = {number(entry['Q'])}, {p_value(entry['p'])}"
 
 
 def mcnemar(entry: dict) -> str:
     """``exact McNemar, b = 9, c = 2, p = .065`` (b: focal only succeeded, c: baseline only)."""
     p = entry.get("p_adj", entry["p"])
+    if not _ok(entry.get("p")):
+        return f"exact McNemar {NOT_COMPUTABLE} (no blocks with both methods)"
     return f"exact McNemar, b = {entry['b']}, c = {entry['c']}, {p_value(p)}"
 
 
 def friedman(entry: dict) -> str:
-    """``χ²(2) = 2.00, p = .368, W = .08``."""
+    """``χ²(2) = 2.00, p = .368, W = .08``; ``not computable (...)`` when Q is undefined."""
+    if not _ok(entry.get("Q")):
+        return f"χ² {NOT_COMPUTABLE} (too few complete participants, or all ranks tied)"
     return (f"χ²({dof(entry['df'])}) = {number(entry['Q'])}, {p_value(entry['p'])}, "
             f"W = {bounded(entry['W'])}")
 
 
 def wilcoxon(entry: dict) -> str:
     """``W = 3.50, p = .027, r = .75`` (r: matched-pairs rank-biserial correlation)."""
+    if entry.get("note"):
+        return entry["note"]
+    if not _ok(entry.get("W")):
+        return f"{NOT_COMPUTABLE} (fewer than 2 pairs)"
     p = entry.get("p_adj", entry["p"])
     return f"W = {number(entry['W'])}, {p_value(p)}, r = {bounded(entry['rbc'])}"
 

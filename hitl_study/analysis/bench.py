@@ -37,12 +37,12 @@ def run_benchmarks(quick: bool = False) -> dict:
     repeats = 1 if quick else 3
     with tempfile.TemporaryDirectory() as tmp:
         data = write_example_study(Path(tmp) / "export", n_participants=12, seed=0)
-        tables = load_tables(data=data)
+        tables = load_tables(data=data, include_synthetic=True)
         run_statistics(tables, AnalysisSpec())  # warm imports and caches before timing
         full, stats_only = [], []
         for i in range(repeats):
             start = time.perf_counter()
-            run_analysis(Path(tmp) / f"out{i}", data=data)
+            run_analysis(Path(tmp) / f"out{i}", data=data, include_synthetic=True)
             full.append(time.perf_counter() - start)
             start = time.perf_counter()
             run_statistics(tables, AnalysisSpec())

@@ -1,4 +1,11 @@
-"""Binary success: Cochran's Q across methods and exact McNemar post-hoc tests, focal vs baselines."""
+"""Binary success: per task, Cochran's Q across methods and exact McNemar post-hoc tests (focal vs
+baselines) on participant x trial blocks; overall, tests on per-participant success rates.
+
+Trials of one participant are not independent, so the Overall row does not pool participant x task
+x trial blocks: each participant's success rate over the tasks (the mean of their per-task rates,
+as in the results table) is compared across methods with a Friedman test and, focal vs each
+baseline, Wilcoxon signed-rank tests (docs/analysis.md, "Success").
+"""
 
 from __future__ import annotations
 
@@ -12,6 +19,9 @@ from statsmodels.stats.contingency_tables import mcnemar
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
 from hitl_study.analysis.anova import _num, adjust
+from hitl_study.analysis.cells import row_values
+from hitl_study.analysis.likert import friedman, wilcoxon_posthoc
+from hitl_study.analysis.spec import WilcoxonSpec
 
 BLOCK_KEYS = [C.PARTICIPANT, C.TASK, C.TRIAL]
 
@@ -19,9 +29,9 @@ BLOCK_KEYS = [C.PARTICIPANT, C.TASK, C.TRIAL]
 def success_blocks(trials: pd.DataFrame, column: str, row: str, tasks: list[str]) -> pd.DataFrame:
     """Wide table of success (0/1): one row per block (participant x task x trial), one column per method.
 
-    ``row`` is a task or ``Overall`` (all ``tasks``). Missing trials are NaN.
+    ``row`` is a task (``tasks`` is kept for callers of earlier versions). Missing trials are NaN.
     """
-    sub = trials[trials[C.TASK].isin(tasks if row == N.OVERALL else [row])]
+    sub = trials[trials[C.TASK] == row]
     sub = sub.dropna(subset=[column])
     return sub.pivot_table(index=BLOCK_KEYS, columns=C.METHOD, values=column, aggfunc="first")
 
@@ -107,3 +117,37 @@ def success_cells(trials: pd.DataFrame, column: str) -> pd.DataFrame:
     return (rows.groupby([C.PARTICIPANT, C.METHOD, C.TASK], sort=True)[column]
             .agg(**{N.VALUE: lambda s: 100.0 * float(np.mean(s > 0.5)), N.N_TRIALS: "size"})
             .reset_index())
+
+
+def overall_success(
+    trials: pd.DataFrame, column: str, methods: list[str], focal: str, baselines: list[str],
+    tasks: list[str], wilcoxon: WilcoxonSpec, correction: str, alpha: float,
+) -> dict:
+    """Overall success on per-participant success rates (%): Friedman, then Wilcoxon post-hoc.
+
+    A participant's overall rate for a method is the mean of their per-task success rates (each
+    task weighs the same, only with every task), so each participant is one block.
+
+    Returns
+    -------
+    dict
+        ``friedman`` (see :func:`likert.friedman`, ``item`` = ``column``, ``row`` = Overall) and
+        ``wilcoxon`` (list, see :func:`likert.wilcoxon_posthoc`), each marked ``on:
+        "per-participant success rate (%)"``.
+
+    References
+    ----------
+    Friedman, M. (1937). The use of ranks to avoid the assumption of normality implicit in the
+    analysis of variance. JASA 32(200), 675-701. Hurlbert, S. H. (1984). Pseudoreplication and the
+    design of ecological field experiments. Ecological Monographs 54(2), 187-211.
+    """
+    cells = success_cells(trials, column)
+    rates = pd.concat([row_values(cells, m, N.OVERALL, tasks).rename(m) for m in methods], axis=1)
+    long = (rates.rename_axis(C.PARTICIPANT).reset_index()
+            .melt(id_vars=[C.PARTICIPANT], var_name=C.METHOD, value_name=N.VALUE).dropna()
+            .assign(**{C.TASK: N.OVERALL, C.ITEM: column}))
+    on = {"on": "per-participant success rate (%)"}
+    omnibus = {**friedman(long, column, N.OVERALL, methods), **on}
+    posthoc = [{**e, **on} for e in wilcoxon_posthoc(long, column, N.OVERALL, focal, baselines,
+                                                      wilcoxon, correction, alpha)]
+    return {"friedman": omnibus, "wilcoxon": posthoc}

@@ -12,25 +12,15 @@ from hitl_study.analysis import names as N
 from hitl_study.analysis.anova import _num, adjust
 from hitl_study.analysis.cells import complete_cases, paired
 from hitl_study.analysis.spec import LikertSpec, WilcoxonSpec
-from hitl_study.errors import UserInputError
 
 
 def likert_cells(scores: pd.DataFrame, spec: LikertSpec) -> pd.DataFrame:
     """Item scores of the Likert form: ``participant, method, task, item, value, n_trials``.
 
-    Raises
-    ------
-    UserInputError
-        A score outside ``spec.min .. spec.max``.
+    The scores' range was checked when they were read (:func:`checks.check_likert_range`).
     """
     rows = scores[(scores[C.FORM] == spec.form) & scores[C.SCALE].isin(spec.items)]
     rows = rows.dropna(subset=[C.SCORE])
-    outside = rows[(rows[C.SCORE] < spec.min) | (rows[C.SCORE] > spec.max)]
-    if not outside.empty:
-        bad = outside.iloc[0]
-        raise UserInputError(
-            f"{spec.form} item {bad[C.SCALE]!r} of participant {bad[C.PARTICIPANT]}: score "
-            f"{bad[C.SCORE]:g} outside {spec.min:g}..{spec.max:g}", path="scores.csv")
     return (rows.rename(columns={C.SCALE: C.ITEM})
             .groupby([C.PARTICIPANT, C.METHOD, C.TASK, C.ITEM], sort=True)[C.SCORE]
             .agg(**{N.VALUE: "mean", N.N_TRIALS: "size"}).reset_index())

@@ -14,10 +14,13 @@ import pandas as pd
 
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
+from hitl_study.atomic import replace_dir_atomically
 from hitl_study.analysis.anova import paired_posthoc, rm_anova
-from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, success_cells
+from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
-from hitl_study.analysis.io import StudyTables, load_tables
+from hitl_study.analysis.checks import check_likert_range
+from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
+                                   synthetic_participants)
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
@@ -82,7 +85,33 @@ def _collect_dropped(results: dict) -> list[dict]:
     for section in ("cochran", "mcnemar", "friedman", "wilcoxon"):
         for entry in results[section]:
             visit(entry)
+    overall = results.get("success_overall") or {}
+    for entry in [overall.get("friedman"), *overall.get("wilcoxon", [])]:
+        if entry:
+            visit({**entry, "test": f"{entry['test']} success rate"})
     return rows
+
+
+def synthetic_summary(tables: StudyTables) -> dict:
+    """How many of the analysed participants are real and how many synthetic (simulated).
+
+    Returns
+    -------
+    dict
+        ``real`` and ``synthetic`` (counts of participants with such rows), ``participants``
+        (the synthetic ones' ids) and ``total`` (distinct participants).
+    """
+    real, synthetic = synthetic_participants(tables)
+    return {"real": len(real), "synthetic": len(synthetic), "participants": synthetic,
+            "total": len(set(real) | set(synthetic))}
+
+
+def check_against_spec(tables: StudyTables, spec: AnalysisSpec) -> None:
+    """Checks of the data that need the spec: the Likert items within its ``min..max``."""
+    if spec.likert is not None and tables.scores is not None:
+        likert = spec.likert
+        check_likert_range(tables.scores, tables.origin("scores"), likert.form, likert.items,
+                           likert.min, likert.max)
 
 
 def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
@@ -92,19 +121,24 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     -------
     StudyStatistics
         ``results`` has the keys ``title, alpha, focal, baselines, methods, tasks, n_participants,
-        participants, skipped, notes, anova`` (metric -> rm_anova result), ``posthoc`` (metric ->
-        paired t entries), ``cochran, mcnemar, friedman, wilcoxon`` (lists), ``dropped`` (all tests'
-        ``{test, participant, reason}``) and ``table`` (rows of the results table).
+        participants, synthetic`` (see :func:`synthetic_summary`), ``skipped, notes, anova``
+        (metric -> rm_anova result), ``posthoc`` (metric -> paired t entries), ``cochran,
+        mcnemar`` (per task), ``success_overall`` (see :func:`binary.overall_success`),
+        ``friedman, wilcoxon`` (Likert; lists), ``dropped`` (all tests' ``{test, participant,
+        reason}``) and ``table`` (rows of the results table).
     """
     methods, tasks = _levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
     trials, scores = tables.trials, tables.scores
+    check_against_spec(tables, spec)
     results: dict = {"title": spec.title, "alpha": spec.alpha, "focal": spec.focal,
                      "baselines": baselines, "methods": methods, "tasks": tasks,
                      "n_participants": int(trials[C.PARTICIPANT].nunique()),
                      "participants": sorted(trials[C.PARTICIPANT].unique().tolist()),
-                     N.SKIPPED: [], "notes": [], "anova": {}, "posthoc": {}, "cochran": [],
-                     "mcnemar": [], "friedman": [], "wilcoxon": []}
+                     "synthetic": synthetic_summary(tables),
+                     N.SKIPPED: [], "notes": list(tables.notes), "anova": {}, "posthoc": {},
+                     "cochran": [], "mcnemar": [], "success_overall": None, "friedman": [],
+                     "wilcoxon": []}
     cells: dict = {}
     groups = []
     for metric in spec.metrics:
@@ -128,14 +162,17 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                            results["posthoc"][metric.name]))
     if spec.success is not None and spec.success.column in trials.columns:
         column = spec.success.column
-        for row in [*tasks, N.OVERALL]:
+        for row in tasks:  # blocks = participant x trial within one task
             results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
             results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
                                                       tasks, spec.correction, spec.alpha))
+        results["success_overall"] = overall_success(
+            trials, column, methods, spec.focal, baselines, tasks, spec.wilcoxon, spec.correction,
+            spec.alpha)
         cells["success"] = success_cells(trials, column)
         if spec.success.table:
             groups.append(("success", spec.success.label, spec.success.decimals, cells["success"],
-                           results["mcnemar"]))
+                           results["mcnemar"] + results["success_overall"]["wilcoxon"]))
     elif spec.success is not None:
         results[N.SKIPPED].append(f"{spec.success.label}: skipped, column {spec.success.column} "
                                   "absent from trials")
@@ -193,19 +230,47 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
     -------
     StudyStatistics
     """
-    from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     from rich.progress import Progress
 
+    from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
+
+    out = check_out_dir(out)
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("statistics", total=3)
         stats = run_statistics(tables, spec)
         stats.results["provenance"] = analysis_provenance(tables, spec, spec_path)
         bar.update(task, advance=1, description="figures and report")
-        write_outputs(stats, spec, out, lambda: bar.update(task, advance=1))
+        # everything is written into a sibling and renamed into place: a killed run leaves the
+        # previous complete output (or none), and no file of an earlier run survives
+        with replace_dir_atomically(out) as work:
+            write_outputs(stats, spec, work, lambda: bar.update(task, advance=1))
     return stats
+
+
+def check_out_dir(out: str | Path) -> Path:
+    """``out`` may be new, empty, or an earlier analysis output (which is replaced as a whole).
+
+    Raises
+    ------
+    UserInputError
+        ``out`` is a file, or a directory with other content (a data or export directory, say),
+        which replacing it would delete.
+    """
+    out = Path(out)
+    if not out.exists():
+        return out
+    if not out.is_dir():
+        raise UserInputError("--out exists and is not a directory", path=out)
+    try:
+        entries = {p.name for p in out.iterdir()}
+    except OSError as exc:
+        raise UserInputError(f"--out cannot be read ({exc.strerror or exc})", path=out) from None
+    if entries and N.RESULTS_JSON not in entries:
+        raise UserInputError(
+            f"--out is a directory that holds other files and no {N.RESULTS_JSON}, so it is not "
+            "an earlier analysis output; analyze replaces --out as a whole, so give a new or "
+            "empty directory", path=out)
+    return out
 
 
 def run_analysis(
@@ -215,8 +280,18 @@ def run_analysis(
     scores: str | Path | None = None,
     spec: str | Path | None = None,
     progress: bool = False,
+    include_synthetic: bool = False,
 ) -> StudyStatistics:
-    """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``."""
+    """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``.
+
+    Everything is checked (spec, ``out``, every table value) before anything is written.
+    ``include_synthetic`` keeps simulated participants (see :func:`io.load_tables`); the outputs
+    then say so in a banner.
+    """
     analysis_spec = load_spec(spec)
-    tables = load_tables(data=data, trials=trials, scores=scores)
+    check_out_dir(out)
+    tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
+    check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
+    if not include_synthetic:
+        tables = leave_out_synthetic(tables)
     return analyze(tables, analysis_spec, out, progress=progress, spec_path=spec)

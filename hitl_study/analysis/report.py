@@ -19,7 +19,7 @@ from hitl_study import constants as C
 from hitl_study.analysis import apa, figures
 from hitl_study.analysis import names as N
 from hitl_study.analysis.sentences import (anova_sentences, likert_sentences, results_markdown,
-                                           success_sentences)
+                                           success_sentences, synthetic_banner)
 from hitl_study.analysis.spec import AnalysisSpec
 from hitl_study.analysis.table import write_table
 
@@ -35,8 +35,11 @@ th:first-child, td:first-child { text-align: left; }
 .legend, .muted { color: #555; font-size: .85rem; }
 figure { margin: 1rem 0; } figure svg, figure img { max-width: 100%; height: auto; }
 li { margin: .15rem 0; }
+.banner { background: #fde2e1; border: 2px solid #b3261e; color: #5c0f0a; padding: .6rem .8rem;
+          font-weight: bold; }
 </style></head><body>
 <h1>{{ title }}</h1>
+{% if banner %}<p class="banner" role="alert">{{ banner }}</p>{% endif %}
 <p>{{ summary }}</p>
 {% if notes %}<ul class="muted">{% for n in notes %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
 {% if table_html %}<h2>Results table</h2>
@@ -146,13 +149,13 @@ def write_outputs(stats, spec: AnalysisSpec, out: Path,
                                                  allow_nan=False), encoding="utf-8")
     written = [out / N.RESULTS_JSON]
     if stats.table is not None:
-        written += write_table(stats.table, out)
+        written += write_table(stats.table, out, banner=synthetic_banner(results))
     (out / N.RESULTS_MD).write_text(results_markdown(results, spec), encoding="utf-8")
     written.append(out / N.RESULTS_MD)
     drawn = draw_figures(stats, spec, out / N.FIGURES_DIR)
     tick()
     sections = anova_sentences(results, spec)
-    if results["cochran"]:
+    if results["cochran"] or results.get("success_overall"):
         sections.append(("Success", success_sentences(results, spec)))
     if results["friedman"]:
         w = spec.wilcoxon
@@ -164,7 +167,7 @@ def write_outputs(stats, spec: AnalysisSpec, out: Path,
                f"{', '.join(spec.task_label(t) for t in results['tasks'])}; "
                f"α = {apa.short(spec.alpha)}; focal method {spec.method_label(spec.focal)}.")
     page = TEMPLATE.render(
-        title=spec.title, summary=summary, notes=results[N.SKIPPED] + results["notes"],
+        title=spec.title, banner=synthetic_banner(results), summary=summary, notes=results[N.SKIPPED] + results["notes"],
         table_html=Markup(table_html(stats)) if stats.table is not None else "",
         legend=stats.table.legend if stats.table is not None else "",
         sections=sections, dropped=results[N.DROPPED],

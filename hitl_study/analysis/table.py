@@ -86,7 +86,8 @@ def build_table(
         f"{b.mark}: {spec.method_label(spec.focal)} significantly better than "
         f"{spec.method_label(b.method)}" for b in spec.baselines)
     legend = (f"Mean ± SE over participants. {legend[0].upper()}{legend[1:]} "
-              f"(paired t for continuous metrics, exact McNemar for success; "
+              f"(paired t for continuous metrics; success: exact McNemar per task, Wilcoxon "
+              f"signed-rank on per-participant rates overall; "
               f"{spec.correction} correction per row, α = {short(spec.alpha)}).")
     return ResultsTable(pd.DataFrame.from_records(records, columns=TABLE_COLUMNS),
                         [*rows, N.OVERALL], [(g[0], g[1]) for g in groups], methods, legend)
@@ -111,8 +112,11 @@ def _lookup(table: ResultsTable) -> dict:
     return {(r.row, r.metric, r.method): r for r in table.frame.itertuples(index=False)}
 
 
-def to_markdown(table: ResultsTable) -> str:
-    """GitHub-flavoured markdown (underline as ``<u>``), with the legend below."""
+def to_markdown(table: ResultsTable, banner: str | None = None) -> str:
+    """GitHub-flavoured markdown (underline as ``<u>``), with the legend below.
+
+    ``banner`` (the synthetic-data warning) is written above the table as a bold quote.
+    """
     cells = _lookup(table)
     labels = {r.method: r.method_label for r in table.frame.itertuples()}
     header = ["Task"] + [f"{label}<br>{labels[m]}" for _, label in table.groups for m in table.methods]
@@ -122,14 +126,19 @@ def to_markdown(table: ResultsTable) -> str:
         values = [_styled(cells[(row, g, m)].cell, cells[(row, g, m)].marks, MD_WRAP)
                   for g, _ in table.groups for m in table.methods]
         lines.append("| " + " | ".join([first, *values]) + " |")
-    return "\n".join(lines) + f"\n\n{table.legend}\n"
+    head = f"> **{banner}**\n\n" if banner else ""
+    return head + "\n".join(lines) + f"\n\n{table.legend}\n"
 
 
-def to_latex(table: ResultsTable) -> str:
-    """A booktabs ``table`` environment: grouped headers, ``\\pm`` cells, the legend as caption."""
+def to_latex(table: ResultsTable, banner: str | None = None) -> str:
+    """A booktabs ``table`` environment: grouped headers, ``\\pm`` cells, the legend as caption.
+
+    ``banner`` (the synthetic-data warning) starts the caption.
+    """
     cells = _lookup(table)
     labels = {r.method: r.method_label for r in table.frame.itertuples()}
     k = len(table.methods)
+    caption = f"{banner} {table.legend}" if banner else table.legend
     lines = [r"\begin{table}[t]", r"\centering", r"\small",
              r"\begin{tabular}{l" + "c" * (k * len(table.groups)) + "}", r"\toprule"]
     lines.append(" & " + " & ".join(rf"\multicolumn{{{k}}}{{c}}{{{_tex(label)}}}"
@@ -147,15 +156,18 @@ def to_latex(table: ResultsTable) -> str:
                           cells[(row, g, m)].marks, TEX_WRAP)
                   for g, _ in table.groups for m in table.methods]
         lines.append(" & ".join([first, *values]) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}", rf"\caption{{{_tex(table.legend)}}}",
+    lines += [r"\bottomrule", r"\end{tabular}", rf"\caption{{{_tex(caption)}}}",
               r"\end{table}"]
     return "\n".join(lines).replace("α", r"$\alpha$") + "\n"
 
 
-def write_table(table: ResultsTable, out: Path) -> list[Path]:
-    """Write ``table.md``, ``table.tex`` and ``table.csv`` into ``out``; returns the paths."""
+def write_table(table: ResultsTable, out: Path, banner: str | None = None) -> list[Path]:
+    """Write ``table.md``, ``table.tex`` and ``table.csv`` into ``out``; returns the paths.
+
+    ``banner`` (the synthetic-data warning) heads table.md and the LaTeX caption.
+    """
     paths = [out / N.TABLE_MD, out / N.TABLE_TEX, out / N.TABLE_CSV]
-    paths[0].write_text(to_markdown(table), encoding="utf-8")
-    paths[1].write_text(to_latex(table), encoding="utf-8")
+    paths[0].write_text(to_markdown(table, banner), encoding="utf-8")
+    paths[1].write_text(to_latex(table, banner), encoding="utf-8")
     table.frame.to_csv(paths[2], index=False)
     return paths

@@ -13,20 +13,33 @@ from hitl_study.cli import app
 @app.command()
 def analyze(
     out: Path = typer.Option(..., "--out", help="Output directory (created)."),
-    data: Path | None = typer.Option(None, "--data", help="Export directory: trials.csv, scores.csv, "
-                                     "provenance.json."),
-    trials: Path | None = typer.Option(None, "--trials", help="trials.csv (instead of --data)."),
-    scores: Path | None = typer.Option(None, "--scores", help="scores.csv (optional)."),
+    data: Path | None = typer.Option(None, "--data", help="Export directory: trials and scores "
+                                     "(.csv or .parquet), provenance.json."),
+    trials: Path | None = typer.Option(None, "--trials", help="trials.csv or trials.parquet "
+                                       "(instead of --data)."),
+    scores: Path | None = typer.Option(None, "--scores", help="scores.csv or scores.parquet "
+                                       "(optional)."),
     spec: Path | None = typer.Option(None, "--spec", help="Analysis spec YAML (default: the "
                                      "HITL-D study, as analysis/user_study.yaml)."),
+    include_synthetic: bool = typer.Option(
+        False, "--include-synthetic", help="Analyse synthetic (simulated) participants too; "
+        "every output then says so in a banner. Without it their rows are left out."),
 ) -> None:
-    """Repeated-measures statistics, results table, APA sentences, figures and report.html."""
+    """Repeated-measures statistics, results table, APA sentences, figures and report.html.
+
+    OUT is replaced as a whole, atomically: it must be new, empty or an earlier analysis output.
+    """
     from hitl_study.analysis import names as N
     from hitl_study.analysis.pipeline import run_analysis
+    from hitl_study.analysis.sentences import synthetic_banner
 
     console = Console(stderr=True)
-    stats = run_analysis(out, data=data, trials=trials, scores=scores, spec=spec, progress=True)
+    stats = run_analysis(out, data=data, trials=trials, scores=scores, spec=spec, progress=True,
+                         include_synthetic=include_synthetic)
     results = stats.results
+    banner = synthetic_banner(results)
+    if banner:
+        console.print(f"[bold red]{banner}[/bold red]", soft_wrap=True)
     for note in results[N.SKIPPED] + results["notes"]:
         console.print(f"[yellow]note[/yellow] {note}")
     people = sorted({d["participant"] for d in results[N.DROPPED]})

@@ -39,7 +39,8 @@ def example_out(example_export, tmp_path_factory) -> Path:
     """The example export analysed through the CLI with the shipped spec."""
     out = tmp_path_factory.mktemp("out")
     spec = Path(__file__).resolve().parents[2] / "analysis" / "user_study.yaml"
-    assert run_cli("analyze", "--data", example_export, "--spec", spec, "--out", out) == 0
+    assert run_cli("analyze", "--data", example_export, "--spec", spec, "--out", out,
+                   "--include-synthetic") == 0
     return out
 
 

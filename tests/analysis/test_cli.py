@@ -38,8 +38,8 @@ def test_non_numeric_metric_names_line(example_export, tmp_path, capsys):
     trials.loc[4, C.COMPLETION_TIME_S] = "fast"
     trials.to_csv(tmp_path / "trials.csv", index=False)
     assert run_cli("analyze", "--trials", tmp_path / "trials.csv", "--out", tmp_path / "o") == 2
-    assert "trials.csv:6: column 'completion_time_s': expected a number, got 'fast'" in \
-        _error_line(capsys)
+    assert ("trials.csv:6: completion_time_s: value 'fast', expected a finite number of "
+            "seconds >= 0") in _error_line(capsys)
 
 
 def test_bad_spec_yaml(example_export, tmp_path, capsys):
@@ -52,7 +52,7 @@ def test_bad_spec_yaml(example_export, tmp_path, capsys):
 def test_focal_not_in_data(example_export, tmp_path, capsys):
     (tmp_path / "spec.yaml").write_text("focal: teleporter\n", encoding="utf-8")
     assert run_cli("analyze", "--data", example_export, "--spec", tmp_path / "spec.yaml",
-                   "--out", tmp_path / "o") == 2
+                   "--out", tmp_path / "o", "--include-synthetic") == 2
     assert "focal: method(s) teleporter not in the trials" in _error_line(capsys)
 
 
@@ -62,7 +62,8 @@ def test_likert_out_of_range(example_export, tmp_path, capsys):
     scores.to_csv(tmp_path / "scores.csv", index=False)
     assert run_cli("analyze", "--trials", example_export / "trials.csv", "--scores",
                    tmp_path / "scores.csv", "--out", tmp_path / "o") == 2
-    assert "outside 1..7" in _error_line(capsys)
+    line = _error_line(capsys)
+    assert f"{tmp_path / 'scores.csv'}:" in line and "score: value 9, expected 1..7" in line
 
 
 @pytest.mark.parametrize("args", [[], ["--data", "D", "--trials", "T"]])

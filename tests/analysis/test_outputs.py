@@ -80,7 +80,9 @@ def test_table_cells_and_marks(example_out, example_tables):
     assert "underline: HITL-D significantly better than Cartesian" in md
     assert r"\toprule" in tex and r"\midrule" in tex and r"\bottomrule" in tex
     assert r"\multicolumn{3}{c}{Success rate (\%)}" in tex and r"$\pm$" in tex
-    assert md.startswith("| Task |") and md.count("\n| ") == 4  # 3 tasks + Overall
+    banner, body = md.split("\n\n", 1)  # the example study is synthetic: the banner heads it
+    assert banner.startswith("> **SYNTHETIC DATA: 12 of 12 participants are synthetic")
+    assert body.startswith("| Task |") and body.count("\n| ") == 4  # 3 tasks + Overall
 
 
 def test_posthoc_pairs_by_participant(example_out, example_tables):

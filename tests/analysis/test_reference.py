@@ -73,11 +73,16 @@ def test_cochran_through_analyze(tmp_path):
     out = tmp_path / "out"
     assert run_cli("analyze", "--trials", tmp_path / "trials.csv", "--spec", spec, "--out", out) == 0
     results = read_results(out)
-    for entry in results["cochran"]:  # one task: the task row and Overall are the same test
-        assert entry["Q"] == pytest.approx(6.706, abs=1e-3)
-        assert entry["p"] == pytest.approx(0.035, abs=5e-4)
-        assert entry["df"] == 2 and entry["n_blocks"] == 20
-    assert [e["row"] for e in results["cochran"]] == ["energy", "Overall"]
+    (entry,) = results["cochran"]  # per task; Overall is a test on per-participant rates
+    assert entry["row"] == "energy"
+    assert entry["Q"] == pytest.approx(6.706, abs=1e-3)
+    assert entry["p"] == pytest.approx(0.035, abs=5e-4)
+    assert entry["df"] == 2 and entry["n_blocks"] == 20
+    # one trial per participant: the per-participant rates are 0/100 %, and Friedman on them
+    # equals Cochran's Q on the same blocks (Cochran 1950; R friedman.test gives the same)
+    overall = results["success_overall"]["friedman"]
+    assert overall["row"] == "Overall" and overall["n"] == 20
+    assert overall["Q"] == pytest.approx(6.706, abs=1e-3)
     # default metrics whose columns are absent are skipped and said once
     assert any("Completion time (s): skipped" in s for s in results["skipped"])
     assert "Q(2) = 6.71, p = .035" in (out / "results.md").read_text(encoding="utf-8")

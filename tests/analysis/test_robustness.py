@@ -24,7 +24,7 @@ def test_unbalanced_participant_is_dropped_and_named(example_tables, tmp_path, c
         tmp_path / "scores.csv", index=False)
     out = tmp_path / "out"
     assert run_cli("analyze", "--trials", tmp_path / "trials.csv", "--scores",
-                   tmp_path / "scores.csv", "--out", out) == 0
+                   tmp_path / "scores.csv", "--out", out, "--include-synthetic") == 0
     assert "dropped from some tests: P03" in capsys.readouterr().err
     results = read_results(out)
     anova = results["anova"]["completion_time"]
@@ -49,8 +49,9 @@ def test_row_order_does_not_matter(example_export, example_tables, tmp_path):
     shuffled = example_tables["trials"].sample(frac=1.0, random_state=3)
     shuffled.to_csv(tmp_path / "trials.csv", index=False)
     example_tables["scores"].sample(frac=1.0, random_state=4).to_csv(tmp_path / "scores.csv", index=False)
-    a = run_statistics(load_tables(data=example_export), AnalysisSpec()).results
-    b = run_statistics(load_tables(trials=tmp_path / "trials.csv", scores=tmp_path / "scores.csv"),
+    a = run_statistics(load_tables(data=example_export, include_synthetic=True), AnalysisSpec()).results
+    b = run_statistics(load_tables(trials=tmp_path / "trials.csv", scores=tmp_path / "scores.csv",
+                                   include_synthetic=True),
                        AnalysisSpec()).results
     for key in ("anova", "posthoc", "cochran", "mcnemar", "friedman", "wilcoxon", "table"):
         assert _rounded(a[key]) == _rounded(b[key]), key
@@ -85,7 +86,7 @@ def test_only_completion_times(example_tables, tmp_path):
 
 
 def test_partial_resets_columns_noted(example_export, tmp_path):
-    tables = load_tables(data=example_export)
+    tables = load_tables(data=example_export, include_synthetic=True)
     tables.trials = tables.trials.drop(columns=[C.RESETS_REQUESTED])
     results = run_statistics(tables, AnalysisSpec()).results
     assert results["notes"] == ["Resets per trial: uses resets_required only (resets_requested absent)"]
@@ -95,7 +96,7 @@ def test_partial_resets_columns_noted(example_export, tmp_path):
 def test_marks_are_direction_aware(example_export):
     """Cartesian is the slowest method: as focal it earns no completion-time marks, unless the
     spec says higher times are better."""
-    tables = load_tables(data=example_export)
+    tables = load_tables(data=example_export, include_synthetic=True)
     base = AnalysisSpec(focal="cartesian", baselines=(Baseline(method="point_and_go", mark="bold"),
                                                      Baseline(method="hitl_d", mark="underline")))
     frame = run_statistics(tables, base).table.frame
@@ -114,7 +115,8 @@ def test_marks_are_direction_aware(example_export):
 
 def test_degenerate_data_reports_na(tmp_path):
     """One task, constant success and mode switches, identical Likert answers, TLX once per method:
-    every test that is undefined says n/a instead of failing, and the rest still runs."""
+    every test that is undefined says "not computable" (no p) instead of failing, and the rest
+    still runs."""
     from hitl_study.analysis.example import make_example_study
     from hitl_study.analysis.io import StudyTables
     from hitl_study.analysis.pipeline import analyze
@@ -135,7 +137,12 @@ def test_degenerate_data_reports_na(tmp_path):
     tlx = results["anova"]["nasa_tlx"]
     assert tlx["factors"]["task"] == [C.ALL_TASKS] and tlx["effects"][0]["F"] > 0
     text = (tmp_path / "results.md").read_text(encoding="utf-8")
-    assert "F(2, 8) = n/a, p = n/a" in text and "Q(2) = n/a, p = n/a" in text
+    assert "Main effect of method: not computable (no variance within participants" in text
+    assert "Cochran's Q, Unstack Cubes: Q not computable (too few complete blocks, or success " \
+        "does not vary)" in text
+    assert "= n/a" not in text
+    assert "t not computable" not in text and text.count("the paired differences have zero "
+                                                       "variance") == 4  # mode switches
     assert (tmp_path / "report.html").exists()
 
 
@@ -145,7 +152,8 @@ def test_two_participants_too_few_for_the_two_way_anova(tmp_path):
     from hitl_study.analysis.example import write_example_study
 
     export = write_example_study(tmp_path / "export", n_participants=2, seed=4)
-    assert run_cli("analyze", "--data", export, "--out", tmp_path / "out") == 0
+    assert run_cli("analyze", "--data", export, "--out", tmp_path / "out",
+                   "--include-synthetic") == 0
     anova = read_results(tmp_path / "out")["anova"]["completion_time"]
     assert anova["n"] == 2 and anova["effects"] == []
     assert anova["error"].startswith("not computable with n = 2 participants")
