@@ -20,10 +20,14 @@ MAX_ECHO = 60  # characters of a bad value shown in an error line
 MISSING_WORDS = frozenset({"nan", "none", "null", "na", "n/a", "<na>"})
 
 
-def clip(text: object, limit: int = MAX_ECHO) -> str:
-    """``repr`` of a value, cut to ``limit`` characters (an error line echoes little of its input)."""
-    shown = repr(text)
-    return shown if len(shown) <= limit else shown[:limit - 3] + "..."
+def shorten(text: str, limit: int = MAX_ECHO) -> str:
+    """``text`` cut to ``limit`` characters (an error line echoes little of its input)."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def clip(value: object, limit: int = MAX_ECHO) -> str:
+    """``repr`` of a value, cut to ``limit`` characters."""
+    return shorten(repr(value), limit)
 
 
 @dataclass(frozen=True)
@@ -81,16 +85,16 @@ def check_present(frame: pd.DataFrame, origin: Origin, required: tuple[str, ...]
     if missing:
         found = ", ".join(frame.columns)
         raise UserInputError(f"missing required column(s) {', '.join(missing)}; found "
-                             f"{clip(found, 120)[1:-1] if found else 'none'}", path=origin.path)
+                             f"{shorten(found, 120) if found else 'none'}", path=origin.path)
     for column in required:
         text = frame[column].astype("string").str.strip().str.lower()
-        empty = frame[column].isna() | text.isin(MISSING_WORDS).fillna(False)
+        blank = (frame[column].isna() | (text == "")).fillna(True).to_numpy()
+        empty = blank | text.isin(MISSING_WORDS).fillna(False).to_numpy()
         if empty.any():
-            row = empty.to_numpy().nonzero()[0][0]
-            value = frame[column].iloc[row]
+            row = empty.nonzero()[0][0]
             raise origin.refuse(frame.index[row], column, "empty value in a required column"
-                                if pd.isna(value) else
-                                f"value {clip(value)} stands for a missing value; expected a value")
+                                if blank[row] else f"value {clip(frame[column].iloc[row])} "
+                                "stands for a missing value; expected a value")
 
 
 def to_numbers(frame: pd.DataFrame, origin: Origin, rules: dict[str, Rule]) -> pd.DataFrame:
@@ -124,7 +128,7 @@ def check_unique(frame: pd.DataFrame, origin: Origin, keys: tuple[str, ...], wha
     if duplicated.any():
         row = duplicated.to_numpy().nonzero()[0][0]
         first = frame.index[(frame[list(keys)] == frame[list(keys)].iloc[row]).all(axis=1)][0]
-        key = ", ".join(f"{c}={clip(frame[c].iloc[row], 24)[1:-1]}" for c in keys)
+        key = ", ".join(f"{c}={shorten(str(frame[c].iloc[row]), 24)}" for c in keys)
         where = f"line {first + 2}" if origin.csv else f"row {first + 1}"
         raise origin.refuse(frame.index[row], keys[-1],
                             f"duplicate {what} ({key}), first at {where}; each must appear once")
@@ -147,14 +151,14 @@ def check_score_ranges(scores: pd.DataFrame, origin: Origin) -> list[str]:
     for form, rows in scores.groupby(C.FORM, sort=True):
         ranges = scale_ranges(str(form))
         if ranges is None:
-            notes.append(f"scores of form {form!r}: no such form is registered, so their range "
+            notes.append(f"scores of form {clip(form)}: no such form is registered, so their range "
                          "is not checked")
             continue
         for index, scale, score in zip(rows.index, rows[C.SCALE], rows[C.SCORE]):
             if scale not in ranges:
                 known = ", ".join(sorted(ranges))
                 raise origin.refuse(index, C.SCALE, f"value {clip(scale)}, expected a scale of "
-                                    f"form {form} ({clip(known, 120)[1:-1]})")
+                                    f"form {shorten(str(form), 40)} ({shorten(known, 120)})")
             low, high = ranges[scale]
             if not low <= score <= high:
                 raise origin.refuse(index, C.SCORE, f"value {score:g}, expected {low:g}..{high:g} "

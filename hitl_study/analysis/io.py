@@ -82,7 +82,7 @@ def _read_csv(path: Path) -> pd.DataFrame:
                              path=path) from None
     repeated = sorted({c for c in header if header.count(c) > 1})
     if repeated:
-        raise UserInputError(f"column(s) {checks.clip(', '.join(repeated))} appear more than "
+        raise UserInputError(f"column(s) {checks.shorten(', '.join(repeated))} appear more than "
                              "once in the header", path=path, line=1)
     blank = frame.isna().all(axis=1).to_numpy()
     last = len(blank) - (blank[::-1].argmin() if not blank.all() else len(blank))
@@ -170,7 +170,7 @@ def read_provenance(path: str | Path) -> dict:
     try:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise UserInputError(f"not readable JSON: {checks.clip(str(exc), 200)[1:-1]}",
+        raise UserInputError(f"not readable JSON: {checks.shorten(str(exc), 200)}",
                              path=path) from None
     if not isinstance(document, dict):
         raise UserInputError("expected a JSON object", path=path)

@@ -14,7 +14,7 @@ import pandas as pd
 
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
-from hitl_study.atomic import replace_dir_atomically
+from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.analysis.anova import paired_posthoc, rm_anova
 from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
@@ -234,7 +234,7 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
 
     from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
 
-    out = check_out_dir(out)
+    out = check_out_dir(out, tuple(tables.sources))
     with Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("statistics", total=3)
         stats = run_statistics(tables, spec)
@@ -242,34 +242,35 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
         bar.update(task, advance=1, description="figures and report")
         # everything is written into a sibling and renamed into place: a killed run leaves the
         # previous complete output (or none), and no file of an earlier run survives
-        with replace_dir_atomically(out) as work:
+        with replace_dir_atomically(out, legacy_markers=(N.RESULTS_JSON,)) as work:
             write_outputs(stats, spec, work, lambda: bar.update(task, advance=1))
     return stats
 
 
-def check_out_dir(out: str | Path) -> Path:
-    """``out`` may be new, empty, or an earlier analysis output (which is replaced as a whole).
+def check_out_dir(out: str | Path, inputs: tuple[str | Path, ...] = ()) -> Path:
+    """``out`` may be new, empty, or an earlier output of hitl-study (replaced as a whole).
+
+    Parameters
+    ----------
+    out : str or Path
+    inputs : tuple of str or Path
+        The files analysed: ``out`` must not hold any of them (``--out`` = the export directory).
 
     Raises
     ------
     UserInputError
-        ``out`` is a file, or a directory with other content (a data or export directory, say),
-        which replacing it would delete.
+        ``out`` is a file, holds files hitl-study did not write, or holds an input.
     """
     out = Path(out)
-    if not out.exists():
-        return out
-    if not out.is_dir():
-        raise UserInputError("--out exists and is not a directory", path=out)
-    try:
-        entries = {p.name for p in out.iterdir()}
-    except OSError as exc:
-        raise UserInputError(f"--out cannot be read ({exc.strerror or exc})", path=out) from None
-    if entries and N.RESULTS_JSON not in entries:
-        raise UserInputError(
-            f"--out is a directory that holds other files and no {N.RESULTS_JSON}, so it is not "
-            "an earlier analysis output; analyze replaces --out as a whole, so give a new or "
-            "empty directory", path=out)
+    check_replaceable(out, legacy_markers=(N.RESULTS_JSON,))
+    if out.parent.exists() and not out.parent.is_dir():
+        raise UserInputError("is not a directory; expected the output's parent directory",
+                             path=out.parent)
+    resolved = out.resolve()
+    for source in inputs:
+        if resolved in Path(source).resolve().parents:
+            raise UserInputError(f"--out holds the input {Path(source).name}; analyze replaces "
+                                 "--out as a whole, so give another directory", path=out)
     return out
 
 
@@ -291,6 +292,7 @@ def run_analysis(
     analysis_spec = load_spec(spec)
     check_out_dir(out)
     tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
+    check_out_dir(out, tuple(tables.sources))
     check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
     if not include_synthetic:
         tables = leave_out_synthetic(tables)
