@@ -25,6 +25,7 @@ def _text(nb) -> str:
 def test_notebook_executes(tmp_path, monkeypatch):
     data = write_example_study(tmp_path / "export", n_participants=6, seed=1)
     monkeypatch.setenv("HITL_STUDY_DATA", str(data))
+    monkeypatch.setenv("HITL_STUDY_INCLUDE_SYNTHETIC", "1")  # the example study is simulated
     monkeypatch.setenv("HITL_STUDY_OUT", str(tmp_path / "out"))
     monkeypatch.setenv("MPLBACKEND", "Agg")
     nb = nbformat.read(NOTEBOOK, as_version=4)
