@@ -160,22 +160,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         if metric.table:
             groups.append((metric.name, metric.label, metric.decimals, mc.cells,
                            results["posthoc"][metric.name]))
-    if spec.success is not None and spec.success.column in trials.columns:
-        column = spec.success.column
-        for row in tasks:  # blocks = participant x trial within one task
-            results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
-            results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
-                                                      tasks, spec.correction, spec.alpha))
-        results["success_overall"] = overall_success(
-            trials, column, methods, spec.focal, baselines, tasks, spec.wilcoxon, spec.correction,
-            spec.alpha)
-        cells["success"] = success_cells(trials, column)
-        if spec.success.table:
-            groups.append(("success", spec.success.label, spec.success.decimals, cells["success"],
-                           results["mcnemar"] + results["success_overall"]["wilcoxon"]))
-    elif spec.success is not None:
-        results[N.SKIPPED].append(f"{spec.success.label}: skipped, column {spec.success.column} "
-                                  "absent from trials")
+    _success(spec, trials, methods, tasks, results, cells, groups)
     _likert(spec, scores, methods, results, cells)
     if not groups and not results["friedman"]:
         raise UserInputError("nothing to analyse: none of the spec's metrics is in the data "
@@ -186,6 +171,30 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     results[N.DROPPED] = _collect_dropped(results)
     results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
     return StudyStatistics(results, table, cells, methods, tasks)
+
+
+def _success(spec: AnalysisSpec, trials: pd.DataFrame, methods: list[str], tasks: list[str],
+             results: dict, cells: dict, groups: list) -> None:
+    """Per task Cochran's Q and McNemar (participant x trial blocks); overall per participant."""
+    success = spec.success
+    if success is None:
+        return
+    if success.column not in trials.columns:
+        results[N.SKIPPED].append(f"{success.label}: skipped, column {success.column} absent "
+                                  "from trials")
+        return
+    column, baselines = success.column, [b.method for b in spec.baselines]
+    for row in tasks:
+        results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
+        results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
+                                                  tasks, spec.correction, spec.alpha))
+    results["success_overall"] = overall_success(
+        trials, column, methods, spec.focal, baselines, tasks, spec.wilcoxon, spec.correction,
+        spec.alpha)
+    cells["success"] = success_cells(trials, column)
+    if success.table:
+        groups.append(("success", success.label, success.decimals, cells["success"],
+                       results["mcnemar"] + results["success_overall"]["wilcoxon"]))
 
 
 def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str], results: dict,
@@ -235,15 +244,16 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
     from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
 
     out = check_out_dir(out, tuple(tables.sources))
-    with Progress(disable=not progress, transient=True) as bar:
+    # everything is written into a sibling and renamed into place: a killed run leaves the
+    # previous complete output (or none), and no file of an earlier run survives. The sibling is
+    # made first, so an OUT that cannot be written is said before the statistics run.
+    with replace_dir_atomically(out, legacy_markers=(N.RESULTS_JSON,)) as work, \
+            Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("statistics", total=3)
         stats = run_statistics(tables, spec)
         stats.results["provenance"] = analysis_provenance(tables, spec, spec_path)
         bar.update(task, advance=1, description="figures and report")
-        # everything is written into a sibling and renamed into place: a killed run leaves the
-        # previous complete output (or none), and no file of an earlier run survives
-        with replace_dir_atomically(out, legacy_markers=(N.RESULTS_JSON,)) as work:
-            write_outputs(stats, spec, work, lambda: bar.update(task, advance=1))
+        write_outputs(stats, spec, work, lambda: bar.update(task, advance=1))
     return stats
 
 

@@ -8,6 +8,7 @@ written to ``--out``.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -339,3 +340,14 @@ def test_the_base_export_is_accepted(tmp_path, capsys):
     results = json.loads((tmp_path / "out" / "results.json").read_text(encoding="utf-8"))
     assert results["synthetic"] == {"real": 2, "synthetic": 0, "participants": [], "total": 2}
     assert results["notes"] == []
+
+
+@pytest.mark.skipif(not Path("/sys/kernel").is_dir(), reason="needs Linux sysfs")
+def test_out_cannot_be_created(tmp_path, capsys):
+    """A parent no one may write into, root included (sysfs refuses mkdir): one line, and the
+    statistics' work is not done before that is known."""
+    export = write_export(tmp_path / "export")
+    out = Path("/sys/hitl-study-analysis-out")
+    assert_refused(["analyze", "--data", export, "--out", out], capsys,
+                   mentions=("/sys", "cannot write the output directory"))
+    assert not out.exists()
