@@ -26,7 +26,9 @@ def shorten(text: str, limit: int = MAX_ECHO) -> str:
 
 
 def clip(value: object, limit: int = MAX_ECHO) -> str:
-    """``repr`` of a value, cut to ``limit`` characters."""
+    """A value as an error line shows it (text quoted, numbers plain), cut to ``limit`` characters."""
+    if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+        return shorten(f"{float(value):g}", limit)
     return shorten(repr(value), limit)
 
 

@@ -18,7 +18,7 @@ from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.analysis.anova import paired_posthoc, rm_anova
 from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
-from hitl_study.analysis.checks import check_likert_range
+from hitl_study.analysis import checks
 from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
                                    synthetic_participants)
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
@@ -107,11 +107,23 @@ def synthetic_summary(tables: StudyTables) -> dict:
 
 
 def check_against_spec(tables: StudyTables, spec: AnalysisSpec) -> None:
-    """Checks of the data that need the spec: the Likert items within its ``min..max``."""
+    """Checks of the data that need the spec (``tables.trials`` gets the spec's columns as numbers).
+
+    Every trials column a metric sums must hold finite numbers (a column such as ``started_at``
+    or one the export does not check is refused cell by cell), the success column 0 or 1, and the
+    Likert items lie within the spec's ``min..max``.
+    """
+    rules = {column: checks.FINITE for metric in spec.metrics if metric.source == "trials"
+             for column in metric.columns if column not in checks.TRIAL_RULES}
+    if spec.success is not None:
+        rules[spec.success.column] = checks.BINARY
+    present = {c: r for c, r in rules.items() if c in tables.trials.columns}
+    if present:
+        tables.trials = checks.to_numbers(tables.trials, tables.origin("trials"), present)
     if spec.likert is not None and tables.scores is not None:
         likert = spec.likert
-        check_likert_range(tables.scores, tables.origin("scores"), likert.form, likert.items,
-                           likert.min, likert.max)
+        checks.check_likert_range(tables.scores, tables.origin("scores"), likert.form,
+                                  likert.items, likert.min, likert.max)
 
 
 def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
@@ -129,8 +141,8 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     """
     methods, tasks = _levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
-    trials, scores = tables.trials, tables.scores
     check_against_spec(tables, spec)
+    trials, scores = tables.trials, tables.scores
     results: dict = {"title": spec.title, "alpha": spec.alpha, "focal": spec.focal,
                      "baselines": baselines, "methods": methods, "tasks": tasks,
                      "n_participants": int(trials[C.PARTICIPANT].nunique()),
@@ -206,6 +218,10 @@ def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str],
         results[N.SKIPPED].append(f"Likert ({likert.form}): skipped, no such form in scores")
         return
     lc = likert_cells(scores, likert)
+    if lc.empty:
+        results[N.SKIPPED].append(f"Likert ({likert.form}): skipped, none of its items "
+                                  f"({', '.join(likert.items)}) in scores")
+        return
     cells["likert"] = lc
     baselines = [b.method for b in spec.baselines]
     l_methods = [m for m in methods if m in set(lc[C.METHOD])]

@@ -74,7 +74,7 @@ class LikertSpec(StrictModel):
     """Likert items of one form: Friedman omnibus, Wilcoxon signed-rank post-hoc tests."""
 
     form: str = "likert_teleop"
-    items: tuple[str, ...] = LIKERT_ITEMS
+    items: tuple[str, ...] = Field(default=LIKERT_ITEMS, min_length=1)
     min: float = 1
     max: float = 7
 
@@ -100,7 +100,7 @@ class WilcoxonSpec(StrictModel):
 class FiguresSpec(StrictModel):
     """Which figures to draw and how."""
 
-    formats: tuple[Literal["png", "svg"], ...] = ("png", "svg")
+    formats: tuple[Literal["png", "svg"], ...] = Field(default=("png", "svg"), min_length=1)
     dpi: int = Field(default=110, ge=30, le=600)
     radar: bool = True
     boxplots: tuple[str, ...] = ("completion_time", "nasa_tlx")
@@ -153,6 +153,12 @@ class AnalysisSpec(StrictModel):
         names = [m.name for m in self.metrics]
         if len(set(names)) != len(names):
             raise ValueError(f"metric names must be unique, got {names}")
+        for key, levels in (("methods", self.methods), ("tasks", self.tasks)):
+            for what in ("id", "label"):
+                values = [getattr(level, what) for level in levels]
+                repeated = sorted({v for v in values if values.count(v) > 1})
+                if repeated:  # a repeated id is ambiguous; a repeated label, in the table
+                    raise ValueError(f"{key}: each {what} must be unique, {repeated} repeats")
         baselines = [b.method for b in self.baselines]
         if not baselines:
             raise ValueError("at least one baseline is needed")

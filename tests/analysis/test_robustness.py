@@ -159,3 +159,16 @@ def test_two_participants_too_few_for_the_two_way_anova(tmp_path):
     assert anova["error"].startswith("not computable with n = 2 participants")
     assert (tmp_path / "out" / "report.html").exists()
     assert (tmp_path / "out" / "table.md").exists()
+
+
+def test_likert_items_absent_from_the_scores_are_skipped(example_export):
+    """A spec whose Likert items are not in the data skips the family (it drew an empty radar
+    and failed before)."""
+    from hitl_study.analysis.spec import LikertSpec
+
+    tables = load_tables(data=example_export, include_synthetic=True)
+    spec = AnalysisSpec(likert=LikertSpec(items=("Comfort",)))
+    stats = run_statistics(tables, spec)
+    assert stats.results["friedman"] == [] and "likert" not in stats.cells
+    assert "Likert (likert_teleop): skipped, none of its items (Comfort) in scores" in \
+        stats.results["skipped"]

@@ -134,3 +134,38 @@ def test_unreadable_spec(tmp_path, capsys, case_id):
         spec.write_bytes("title: Caf\xe9\n".encode("latin-1"))
     assert_refused(["analyze", "--data", export, "--spec", spec, "--out", tmp_path / "out"],
                    capsys, mentions=(str(spec),))
+
+
+# specs that are valid YAML and schema but do not fit the data: refused by the data's file and line
+DATA_CASES = [
+    ("metric-sums-ids", "metrics: [{name: x, label: X, source: trials, columns: [participant]}]\n"
+     "figures: {boxplots: [x], bars: null}\n", ("trials.csv:2: participant", "value 'P01'",
+                                               "expected a finite number")),
+    ("metric-sums-timestamps", "metrics: [{name: x, label: X, source: trials, columns: "
+     "[started_at]}]\nfigures: {boxplots: [x], bars: null}\n", ("started_at", "finite number")),
+    ("success-is-a-time", "success: {column: completion_time_s}\n",
+     ("completion_time_s", "value 180", "expected 0 or 1")),
+    ("success-is-a-method", "success: {column: method}\n", ("method", "expected 0 or 1")),
+]
+SPEC_CASES_MORE = [
+    ("figure-formats-empty", "figures: {formats: []}\n", ("figures.formats", "at least 1")),
+    ("methods-repeat-id", "methods: [{id: hitl_d, label: A}, {id: hitl_d, label: B}]\n",
+     ("each id must be unique",)),
+    ("methods-repeat-label", "methods: [{id: hitl_d, label: A}, {id: cartesian, label: A}]\n",
+     ("each label must be unique",)),
+    ("tasks-repeat-id", "tasks: [{id: unstack, label: A}, {id: unstack, label: B}]\n",
+     ("tasks: each id must be unique",)),
+    ("likert-no-items", "likert: {items: []}\n", ("likert.items", "at least 1")),
+]
+
+
+@pytest.mark.parametrize("case_id, text, mentions", DATA_CASES + SPEC_CASES_MORE,
+                         ids=[c[0] for c in DATA_CASES + SPEC_CASES_MORE])
+def test_spec_that_does_not_fit(tmp_path, capsys, case_id, text, mentions):
+    export = write_export(tmp_path / "export")
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    assert_refused(["analyze", "--data", export, "--spec", spec, "--out", out], capsys,
+                   mentions=mentions)
+    assert not out.exists()
