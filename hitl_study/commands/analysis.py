@@ -46,4 +46,4 @@ def analyze(
     if people:
         console.print(f"[yellow]dropped[/yellow] from some tests: {', '.join(people)} "
                       f"(see {out / N.RESULTS_MD})")
-    console.print(f"{results['n_participants']} participants analysed; wrote {out / N.REPORT_HTML}")
+    console.print(f"{results['n_participants']} participant(s) analysed; wrote {out / N.REPORT_HTML}")
