@@ -96,8 +96,14 @@ def test_sigkill_leaves_previous_output_or_none(tmp_path):
     expected = _snapshot(out)
     for stage in ("results-written", "report-written"):
         if _kill_at(_analyze(after, spec, out), out, stage):
-            assert _snapshot(out) == expected, stage  # the previous output, byte for byte
-            outcomes.append("previous")
+            if out.exists():
+                assert _snapshot(out) == expected, stage  # the previous output, byte for byte
+                outcomes.append("previous")
+            else:  # killed in the instant between the two renames: none, which is allowed
+                outcomes.append("none")
+                assert run_cli("analyze", "--data", before, "--spec", spec, "--out", out,
+                               "--include-synthetic") == 0
+                expected = _snapshot(out)
         else:  # finished before the stage was seen: then it is the new complete output
             assert read_results(out)["n_participants"] == 4
             expected = _snapshot(out)
