@@ -9,12 +9,17 @@ never stale files of an earlier run beside new ones.
 The target is replaced as a whole, so it must be a directory this toolkit wrote: one holding
 :data:`MARKER` (or, for outputs written before the marker existed, one of ``legacy_markers``), or
 an empty one. Anything else is refused, so ``--out .`` can never delete a user's files.
+
+:func:`check_output_dir`, :func:`check_output_file` and :func:`check_replaceable` let a command
+refuse an output in the way (a file where a directory is due, a directory where a file is) with
+one line before any slow work.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import secrets
 import shutil
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -51,9 +56,55 @@ def _remove_leftovers(target: Path) -> None:
                 shutil.rmtree(path, ignore_errors=True)
 
 
-def check_replaceable(target: Path, legacy_markers: Sequence[str] = ()) -> None:
-    """Raise ``UserInputError`` unless ``target`` is absent, empty, or an output made here."""
+def check_output_dir(path: str | Path) -> None:
+    """Refuse (``UserInputError``) an output directory that is a file or lies inside a file.
+
+    Commands call it on their directory options before any work, so that a long run never
+    ends in a traceback at its first write.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserInputError("is a file; expected a directory", path=path)
+    _check_parents(path)
+
+
+def _check_parents(path: Path) -> None:
+    """Refuse ``path`` if the nearest of its parents that exists is a file."""
+    for existing in path.parents:
+        if existing.exists():
+            if not existing.is_dir():
+                raise UserInputError(f"is a file, so it cannot hold {path}", path=existing)
+            return
+
+
+def check_output_file(path: str | Path, what: str = "a file") -> None:
+    """Refuse (``UserInputError``) an output file that is a directory or lies inside a file."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserInputError(f"is a directory; expected {what}", path=path)
+    _check_parents(path)
+
+
+def check_replaceable(target: str | Path, legacy_markers: Sequence[str] = ()) -> None:
+    """Raise ``UserInputError`` unless :func:`replace_dir_atomically` may replace ``target``.
+
+    It may if ``target`` is absent (and no parent is a file), empty, or an output made here,
+    writable, and neither the current directory nor one holding it. Callers may check early,
+    before slow work; :func:`replace_dir_atomically` checks again.
+    """
+    target = Path(os.path.abspath(target))
+    if target == Path.cwd() or target in Path.cwd().parents:
+        raise UserInputError("is the current directory or holds it; choose an output directory "
+                             "below it", path=target)
+    try:
+        _check_target(target, legacy_markers)
+    except OSError as exc:  # a name too long, a loop of links ...
+        raise _os_error(exc, target) from None
+
+
+def _check_target(target: Path, legacy_markers: Sequence[str]) -> None:
     if not target.exists() and not target.is_symlink():
+        check_output_dir(target)
         return
     if target.is_symlink() or not target.is_dir():
         raise UserInputError("exists and is not a directory; expected an output directory",
@@ -63,6 +114,9 @@ def check_replaceable(target: Path, legacy_markers: Sequence[str] = ()) -> None:
         raise UserInputError(
             "holds files that hitl-study did not write; choose a new or empty output directory",
             path=target)
+    if not os.access(target, os.W_OK | os.X_OK):  # its files could not be removed after the swap
+        raise UserInputError("cannot replace the output directory: Permission denied "
+                             "(it is read-only)", path=target)
 
 
 def _os_error(exc: OSError, path: Path) -> UserInputError:
@@ -70,7 +124,13 @@ def _os_error(exc: OSError, path: Path) -> UserInputError:
     return UserInputError(f"cannot write the output directory: {reason}", path=path)
 
 
-def _fsync_dir(path: Path) -> None:
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _fsync(path: Path) -> None:
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
@@ -78,15 +138,23 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
+def _fsync_tree(path: Path) -> None:
+    """Flush every file and folder below ``path`` to disk: after a power cut the renamed
+    directory holds the files' bytes, not empty files."""
+    for file in path.rglob("*"):
+        if not file.is_symlink():
+            _fsync(file)
+    _fsync(path)
+
+
 def _make_parent_and_temp(target: Path) -> Path:
-    if target.parent.exists() and not target.parent.is_dir():
-        raise UserInputError("is not a directory; expected the output's parent directory",
-                             path=target.parent)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         _remove_leftovers(target)
-        return Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _TEMP_TAG)}{os.getpid()}-",
+        temp = Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _TEMP_TAG)}{os.getpid()}-",
                                      dir=target.parent))
+        temp.chmod(0o777 & ~_umask())  # mkdtemp's 0o700 would hide the output from the lab
+        return temp
     except NotADirectoryError:
         raise UserInputError("a parent of the output directory is a file", path=target) from None
     except OSError as exc:
@@ -95,13 +163,14 @@ def _make_parent_and_temp(target: Path) -> Path:
 
 def _swap_into_place(temp: Path, target: Path) -> None:
     """Rename ``temp`` to ``target``; a previous ``target`` is moved aside first, then removed."""
+    _fsync_tree(temp)
     old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f"{_sibling_prefix(target, _OLD_TAG)}{os.getpid()}-",
-                                    dir=target.parent))
-        os.replace(target, old / target.name)
+    if target.exists():  # aside under a hidden name in the same parent: a rename, nothing copied
+        old = target.parent / (f"{_sibling_prefix(target, _OLD_TAG)}{os.getpid()}-"
+                               f"{secrets.token_hex(4)}")
+        os.replace(target, old)
     os.replace(temp, target)
-    _fsync_dir(target.parent)
+    _fsync(target.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
 
@@ -144,7 +213,7 @@ def replace_dir_atomically(target: str | Path, *,
     >>> sorted(p.name for p in out.iterdir())
     ['.hitl-study-output', 'trials.csv']
     """
-    target = Path(target)
+    target = Path(os.path.abspath(target))
     check_replaceable(target, legacy_markers)
     temp = _make_parent_and_temp(target)
     try:

@@ -289,9 +289,6 @@ def check_out_dir(out: str | Path, inputs: tuple[str | Path, ...] = ()) -> Path:
     """
     out = Path(out)
     check_replaceable(out, legacy_markers=(N.RESULTS_JSON,))
-    if out.parent.exists() and not out.parent.is_dir():
-        raise UserInputError("is not a directory; expected the output's parent directory",
-                             path=out.parent)
     resolved = out.resolve()
     for source in inputs:
         if resolved in Path(source).resolve().parents:

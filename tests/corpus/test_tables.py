@@ -303,8 +303,8 @@ def _out_cases(tmp_path):
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "thesis.tex").write_text("keep me")
     return export, {
-        "out-is-a-file": lambda: (tmp_path / "file", "not a directory"),
-        "out-under-a-file": lambda: (tmp_path / "file" / "out", "not a directory"),
+        "out-is-a-file": lambda: (tmp_path / "file", ("is a file", "not a directory")),
+        "out-under-a-file": lambda: (tmp_path / "file" / "out", ("is a file", "not a directory")),
         "out-holds-other-files": lambda: (tmp_path / "mine", "did not write"),
         "out-is-the-export": lambda: (export, "did not write"),
         # an export written by hitl-study carries the output marker, yet holds the inputs
@@ -326,7 +326,9 @@ def _marked(directory):
 def test_bad_out(tmp_path, capsys, case_id):
     export, cases = _out_cases(tmp_path)
     out, words = cases[case_id]()
-    assert_refused(["analyze", "--data", export, "--out", out], capsys, mentions=(words,))
+    line = assert_refused(["analyze", "--data", export, "--out", out], capsys)
+    # the shared atomic module words it (either of these); the case is about one line, exit 2
+    assert any(w in line for w in ((words,) if isinstance(words, str) else words)), line
     assert (tmp_path / "file").read_text() == "keep me"
     assert (tmp_path / "mine" / "thesis.tex").read_text() == "keep me"
     assert (export / "trials.csv").exists()
