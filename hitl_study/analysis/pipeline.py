@@ -14,10 +14,13 @@ import pandas as pd
 
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
+from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.analysis.anova import paired_posthoc, rm_anova
-from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, success_cells
+from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
-from hitl_study.analysis.io import StudyTables, load_tables
+from hitl_study.analysis import checks
+from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
+                                   synthetic_participants)
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
@@ -82,7 +85,45 @@ def _collect_dropped(results: dict) -> list[dict]:
     for section in ("cochran", "mcnemar", "friedman", "wilcoxon"):
         for entry in results[section]:
             visit(entry)
+    overall = results.get("success_overall") or {}
+    for entry in [overall.get("friedman"), *overall.get("wilcoxon", [])]:
+        if entry:
+            visit({**entry, "test": f"{entry['test']} success rate"})
     return rows
+
+
+def synthetic_summary(tables: StudyTables) -> dict:
+    """How many of the analysed participants are real and how many synthetic (simulated).
+
+    Returns
+    -------
+    dict
+        ``real`` and ``synthetic`` (counts of participants with such rows), ``participants``
+        (the synthetic ones' ids) and ``total`` (distinct participants).
+    """
+    real, synthetic = synthetic_participants(tables)
+    return {"real": len(real), "synthetic": len(synthetic), "participants": synthetic,
+            "total": len(set(real) | set(synthetic))}
+
+
+def check_against_spec(tables: StudyTables, spec: AnalysisSpec) -> None:
+    """Checks of the data that need the spec (``tables.trials`` gets the spec's columns as numbers).
+
+    Every trials column a metric sums must hold finite numbers (a column such as ``started_at``
+    or one the export does not check is refused cell by cell), the success column 0 or 1, and the
+    Likert items lie within the spec's ``min..max``.
+    """
+    rules = {column: checks.FINITE for metric in spec.metrics if metric.source == "trials"
+             for column in metric.columns if column not in checks.TRIAL_RULES}
+    if spec.success is not None:
+        rules[spec.success.column] = checks.BINARY
+    present = {c: r for c, r in rules.items() if c in tables.trials.columns}
+    if present:
+        tables.trials = checks.to_numbers(tables.trials, tables.origin("trials"), present)
+    if spec.likert is not None and tables.scores is not None:
+        likert = spec.likert
+        checks.check_likert_range(tables.scores, tables.origin("scores"), likert.form,
+                                  likert.items, likert.min, likert.max)
 
 
 def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
@@ -92,19 +133,24 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     -------
     StudyStatistics
         ``results`` has the keys ``title, alpha, focal, baselines, methods, tasks, n_participants,
-        participants, skipped, notes, anova`` (metric -> rm_anova result), ``posthoc`` (metric ->
-        paired t entries), ``cochran, mcnemar, friedman, wilcoxon`` (lists), ``dropped`` (all tests'
-        ``{test, participant, reason}``) and ``table`` (rows of the results table).
+        participants, synthetic`` (see :func:`synthetic_summary`), ``skipped, notes, anova``
+        (metric -> rm_anova result), ``posthoc`` (metric -> paired t entries), ``cochran,
+        mcnemar`` (per task), ``success_overall`` (see :func:`binary.overall_success`),
+        ``friedman, wilcoxon`` (Likert; lists), ``dropped`` (all tests' ``{test, participant,
+        reason}``) and ``table`` (rows of the results table).
     """
     methods, tasks = _levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
+    check_against_spec(tables, spec)
     trials, scores = tables.trials, tables.scores
     results: dict = {"title": spec.title, "alpha": spec.alpha, "focal": spec.focal,
                      "baselines": baselines, "methods": methods, "tasks": tasks,
                      "n_participants": int(trials[C.PARTICIPANT].nunique()),
                      "participants": sorted(trials[C.PARTICIPANT].unique().tolist()),
-                     N.SKIPPED: [], "notes": [], "anova": {}, "posthoc": {}, "cochran": [],
-                     "mcnemar": [], "friedman": [], "wilcoxon": []}
+                     "synthetic": synthetic_summary(tables),
+                     N.SKIPPED: [], "notes": list(tables.notes), "anova": {}, "posthoc": {},
+                     "cochran": [], "mcnemar": [], "success_overall": None, "friedman": [],
+                     "wilcoxon": []}
     cells: dict = {}
     groups = []
     for metric in spec.metrics:
@@ -126,19 +172,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         if metric.table:
             groups.append((metric.name, metric.label, metric.decimals, mc.cells,
                            results["posthoc"][metric.name]))
-    if spec.success is not None and spec.success.column in trials.columns:
-        column = spec.success.column
-        for row in [*tasks, N.OVERALL]:
-            results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
-            results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
-                                                      tasks, spec.correction, spec.alpha))
-        cells["success"] = success_cells(trials, column)
-        if spec.success.table:
-            groups.append(("success", spec.success.label, spec.success.decimals, cells["success"],
-                           results["mcnemar"]))
-    elif spec.success is not None:
-        results[N.SKIPPED].append(f"{spec.success.label}: skipped, column {spec.success.column} "
-                                  "absent from trials")
+    _success(spec, trials, methods, tasks, results, cells, groups)
     _likert(spec, scores, methods, results, cells)
     if not groups and not results["friedman"]:
         raise UserInputError("nothing to analyse: none of the spec's metrics is in the data "
@@ -151,6 +185,30 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     return StudyStatistics(results, table, cells, methods, tasks)
 
 
+def _success(spec: AnalysisSpec, trials: pd.DataFrame, methods: list[str], tasks: list[str],
+             results: dict, cells: dict, groups: list) -> None:
+    """Per task Cochran's Q and McNemar (participant x trial blocks); overall per participant."""
+    success = spec.success
+    if success is None:
+        return
+    if success.column not in trials.columns:
+        results[N.SKIPPED].append(f"{success.label}: skipped, column {success.column} absent "
+                                  "from trials")
+        return
+    column, baselines = success.column, [b.method for b in spec.baselines]
+    for row in tasks:
+        results["cochran"].append(cochran_q(trials, column, methods, row, tasks))
+        results["mcnemar"].extend(mcnemar_posthoc(trials, column, spec.focal, baselines, row,
+                                                  tasks, spec.correction, spec.alpha))
+    results["success_overall"] = overall_success(
+        trials, column, methods, spec.focal, baselines, tasks, spec.wilcoxon, spec.correction,
+        spec.alpha)
+    cells["success"] = success_cells(trials, column)
+    if success.table:
+        groups.append(("success", success.label, success.decimals, cells["success"],
+                       results["mcnemar"] + results["success_overall"]["wilcoxon"]))
+
+
 def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str], results: dict,
             cells: dict) -> None:
     likert = spec.likert
@@ -160,6 +218,10 @@ def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str],
         results[N.SKIPPED].append(f"Likert ({likert.form}): skipped, no such form in scores")
         return
     lc = likert_cells(scores, likert)
+    if lc.empty:
+        results[N.SKIPPED].append(f"Likert ({likert.form}): skipped, none of its items "
+                                  f"({', '.join(likert.items)}) in scores")
+        return
     cells["likert"] = lc
     baselines = [b.method for b in spec.baselines]
     l_methods = [m for m in methods if m in set(lc[C.METHOD])]
@@ -193,19 +255,46 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
     -------
     StudyStatistics
     """
-    from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     from rich.progress import Progress
 
-    with Progress(disable=not progress, transient=True) as bar:
+    from hitl_study.analysis.report import write_outputs  # figures pull in matplotlib
+
+    out = check_out_dir(out, tuple(tables.sources))
+    # everything is written into a sibling and renamed into place: a killed run leaves the
+    # previous complete output (or none), and no file of an earlier run survives. The sibling is
+    # made first, so an OUT that cannot be written is said before the statistics run.
+    with replace_dir_atomically(out, legacy_markers=(N.RESULTS_JSON,)) as work, \
+            Progress(disable=not progress, transient=True) as bar:
         task = bar.add_task("statistics", total=3)
         stats = run_statistics(tables, spec)
         stats.results["provenance"] = analysis_provenance(tables, spec, spec_path)
         bar.update(task, advance=1, description="figures and report")
-        write_outputs(stats, spec, out, lambda: bar.update(task, advance=1))
+        write_outputs(stats, spec, work, lambda: bar.update(task, advance=1))
     return stats
+
+
+def check_out_dir(out: str | Path, inputs: tuple[str | Path, ...] = ()) -> Path:
+    """``out`` may be new, empty, or an earlier output of hitl-study (replaced as a whole).
+
+    Parameters
+    ----------
+    out : str or Path
+    inputs : tuple of str or Path
+        The files analysed: ``out`` must not hold any of them (``--out`` = the export directory).
+
+    Raises
+    ------
+    UserInputError
+        ``out`` is a file, holds files hitl-study did not write, or holds an input.
+    """
+    out = Path(out)
+    check_replaceable(out, legacy_markers=(N.RESULTS_JSON,))
+    resolved = out.resolve()
+    for source in inputs:
+        if resolved in Path(source).resolve().parents:
+            raise UserInputError(f"--out holds the input {Path(source).name}; analyze replaces "
+                                 "--out as a whole, so give another directory", path=out)
+    return out
 
 
 def run_analysis(
@@ -215,8 +304,19 @@ def run_analysis(
     scores: str | Path | None = None,
     spec: str | Path | None = None,
     progress: bool = False,
+    include_synthetic: bool = False,
 ) -> StudyStatistics:
-    """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``."""
+    """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``.
+
+    Everything is checked (spec, ``out``, every table value) before anything is written.
+    ``include_synthetic`` keeps simulated participants (see :func:`io.load_tables`); the outputs
+    then say so in a banner.
+    """
     analysis_spec = load_spec(spec)
-    tables = load_tables(data=data, trials=trials, scores=scores)
+    check_out_dir(out)
+    tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
+    check_out_dir(out, tuple(tables.sources))
+    check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
+    if not include_synthetic:
+        tables = leave_out_synthetic(tables)
     return analyze(tables, analysis_spec, out, progress=progress, spec_path=spec)
