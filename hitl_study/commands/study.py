@@ -179,11 +179,9 @@ def withdraw(
     participant: str = typer.Option(..., "--participant", help="Participant id to withdraw."),
 ) -> None:
     """Withdraw an unfinished session: its data stays, its counterbalancing slot is offered again."""
-    from hitl_study.study.store import DB_NAME, Store
+    from hitl_study.study.store import Store
 
-    if not (data / DB_NAME).exists():
-        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data)
-    with Store(data) as store:
+    with Store.existing(data) as store:
         store.claim(participant)  # not while a process runs this participant
         session = store.session_for(participant)
         if session is None:
@@ -194,13 +192,18 @@ def withdraw(
     typer.echo(f"participant {participant}: withdrawn (slot {session.slot} is free again)")
 
 
-def _recorded_protocol(sessions) -> "object | None":
+def _recorded_protocol(sessions, data_dir: Path) -> "object | None":
     """The protocol the latest session started with, when its file is still there unchanged."""
     from hitl_study.study.protocol import load_protocol
 
+    from hitl_study.portable import REPOSITORY
+
     for session in reversed(sessions):
-        path = Path(session.provenance.get("protocol_path", ""))
-        if path.is_file():
+        recorded = session.provenance.get("protocol_path", "")
+        # recorded portably: relative to the data directory or the repository, else a file name
+        candidates = [root / recorded for root in (data_dir, REPOSITORY, Path.cwd())] if recorded else []
+        path = next((c for c in candidates if c.is_file()), None)
+        if path is not None:
             try:
                 loaded = load_protocol(path, check_names=False)
             except UserInputError:
@@ -218,18 +221,12 @@ def status(
     """Which participants finished, which counterbalancing slots are used, and which slot is next."""
     from hitl_study.study.counterbalance import method_order
     from hitl_study.study.protocol import load_protocol
-    from hitl_study.study.store import DB_NAME, Store
+    from hitl_study.study.store import Store
 
-    if data.is_file():
-        raise UserInputError("is a file: pass the data directory that holds the study store", path=data)
-    if not data.is_dir():
-        raise UserInputError("no such data directory", path=data)
-    if not (data / DB_NAME).exists():
-        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data)
-    with Store(data) as store:
+    with Store.existing(data) as store:
         sessions, trials, next_slot = store.sessions(), store.completed_trial_counts(), store.next_slot()
         study = store.get_meta("study") or "?"
-    loaded = load_protocol(protocol, check_names=False) if protocol is not None else _recorded_protocol(sessions)
+    loaded = load_protocol(protocol, check_names=False) if protocol is not None else _recorded_protocol(sessions, data)
     p = None if loaded is None else loaded.protocol
     planned = "?" if p is None else str(len(p.methods) * len(p.tasks) * p.trials_per_block)
     table = Table(title=f"{study}: {len(sessions)} sessions in {data}")

@@ -22,7 +22,7 @@ from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.csv_safe import write_csv
 from hitl_study.errors import UserInputError
 from hitl_study.portable import without_absolute_paths
-from hitl_study.study.store import DB_NAME, Store, now_iso
+from hitl_study.study.store import Store, now_iso
 
 FORMATS = ("csv", "parquet")
 DICTIONARY_FILE = "data_dictionary.csv"
@@ -238,11 +238,6 @@ def _check_inputs(data_dir: Path, fmt: str, out: Path) -> None:
     check_replaceable(out, legacy_markers=(DICTIONARY_FILE,))  # before the store is opened
     if fmt not in FORMATS:
         raise UserInputError(f"--format {fmt!r}: expected {' or '.join(FORMATS)}")
-    if not data_dir.is_dir():
-        raise UserInputError("no such directory" if not data_dir.exists() else
-                             "is not a directory; expected a study data directory", path=data_dir)
-    if not (data_dir / DB_NAME).is_file():
-        raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data_dir)
 
 
 def read_tables(store: Store) -> dict[str, pd.DataFrame]:
@@ -281,7 +276,7 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
     data_dir = Path(data_dir)
     out = Path(out_dir) if out_dir is not None else data_dir / "export"
     _check_inputs(data_dir, fmt, out)
-    with Store(data_dir) as store:
+    with Store.existing(data_dir) as store:
         tables = read_tables(store)
         provenance = study_provenance(store)
     dictionary = pd.DataFrame(

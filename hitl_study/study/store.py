@@ -80,6 +80,25 @@ class Store:
             create_store_file(self.path)
         self.db = open_store_file(self.path)
 
+    @classmethod
+    def existing(cls, data_dir: str | Path) -> "Store":
+        """Open the store of a data directory that must already hold one (export, status, ...).
+
+        Raises
+        ------
+        UserInputError
+            The directory is missing or a file, or holds no ``study.sqlite``; or as :class:`Store`.
+        """
+        data_dir = Path(data_dir)
+        if data_dir.is_file():
+            raise UserInputError("is a file: pass the data directory that holds the study store",
+                                 path=data_dir)
+        if not data_dir.is_dir():
+            raise UserInputError("no such data directory", path=data_dir)
+        if not (data_dir / DB_NAME).exists():
+            raise UserInputError(f"no study store ({DB_NAME}) in this directory", path=data_dir)
+        return cls(data_dir)
+
     def transaction(self) -> "_Transaction":
         """Context manager for one committed unit of work."""
         return _Transaction(self.db, self.path)

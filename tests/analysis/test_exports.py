@@ -10,7 +10,9 @@ import pytest
 
 from hitl_study import constants as C
 from hitl_study.cli import main
+from hitl_study.control import CartesianController
 from hitl_study.registry import CONTROLLERS, TASKS
+from hitl_study.sim.tasks.unstack import Unstack
 from hitl_study.study.protocol import load_protocol
 from hitl_study.study.runner import run_session
 from hitl_study.study.standin import StandInApparatus, StandInRespondent
@@ -36,12 +38,14 @@ forms:
 def store_dir(tmp_path_factory):
     """Exports of three stand-in sessions, P01 then marked real (a stand-in session is always
     flagged synthetic, and a real one needs a person), S02 and S03 left synthetic."""
+    # real components under names of their own (the stand-in apparatus never builds them, but
+    # the session records each method's resolved config)
     for name in METHODS:
         if name not in CONTROLLERS:
-            CONTROLLERS.add(name, object())
+            CONTROLLERS.add(name, CartesianController)
     for name in TASK_IDS:
         if name not in TASKS:
-            TASKS.add(name, object())
+            TASKS.add(name, Unstack)
     root = tmp_path_factory.mktemp("analysis_export")
     (root / "protocol.yaml").write_text(PROTOCOL)
     loaded = load_protocol(root / "protocol.yaml")

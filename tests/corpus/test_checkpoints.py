@@ -109,7 +109,7 @@ def test_protocol_validate_refuses_a_bad_checkpoint(case, policies, tmp_path, ca
 @pytest.mark.parametrize("params, mentions", [
     ("{checkpoint: /nowhere/policy.pt}", ("no hitl_d policy for task 'unstack'", "/nowhere/policy.pt")),
     ("{policy_dir: /nowhere}", ("methods.1.params.policy_dir", "hitl_d_unstack.pt", "train-all")),
-    ("{checkpoint: ''}", ("no hitl_d policy",)),
+    ("{checkpoint: '', policy_dir: /nowhere}", ("no hitl_d policy",)),
 ])
 def test_missing_checkpoints_are_named(params, mentions, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the default policy_dir is looked up from here

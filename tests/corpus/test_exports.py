@@ -76,11 +76,11 @@ def test_a_bad_format(fmt, study, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("kind, mentions", [
-    ("missing", ("no such directory",)),
-    ("file", ("not a directory",)),
+    ("missing", ("no such data directory",)),
+    ("file", ("is a file",)),
     ("empty-dir", ("no study store",)),
     ("an-export", ("no study store",)),
-    ("sqlite-is-a-dir", ("no study store",)),
+    ("sqlite-is-a-dir", ("cannot read the store",)),
 ])
 def test_a_data_directory_that_is_not_a_study(kind, mentions, study, tmp_path, capsys):
     data = tmp_path / "data"

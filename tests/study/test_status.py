@@ -51,6 +51,7 @@ def test_status_shows_finished_and_held_slots_and_the_next_one(protocol_file, tm
 
 def test_status_without_a_protocol_uses_the_sessions_file(protocol_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "200")
+    monkeypatch.chdir(tmp_path)  # the session recorded the protocol's name only (outside data, repo)
     data = tmp_path / "d"
     _run(protocol_file, data, "P01", experimenter=ScriptedExperimenter({0: [Command.ABORT]}))
     capsys.readouterr()
