@@ -61,3 +61,6 @@ EVENT_PAUSE = "pause"
 EVENT_RESUME = "resume"
 EVENT_COMMAND = "experimenter_command"
 EVENT_TIMEOUT = "timeout"
+
+#: Seeds are non-negative and fit the 32 bits numpy's legacy seeding and SQLite both take.
+MAX_SEED = 2**32 - 1

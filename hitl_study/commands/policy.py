@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from hitl_study.constants import MAX_SEED
 from hitl_study.cli import app
 
 
@@ -18,7 +19,7 @@ def train(
     out: Path = typer.Option(..., "--out", help="Checkpoint file to write (the loss curve goes beside it)."),
     steps: int | None = typer.Option(None, help="Total optimiser steps (default: the config's)."),
     epochs: int | None = typer.Option(None, help="Passes over the training frames, instead of --steps."),
-    seed: int | None = typer.Option(None, help="Seed (default: the config's)."),
+    seed: int | None = typer.Option(None, min=0, max=MAX_SEED, help="Seed (default: the config's)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the checkpoint at --out up to --steps."),
     device: str = typer.Option("cpu", help="torch device (cpu, or cuda where there is one)."),
 ) -> None:
@@ -47,7 +48,7 @@ def synthetic_demos(
     episodes: int = typer.Option(1, min=1, help="Episodes."),
     steps: int = typer.Option(256, min=2, help="Steps per episode."),
     points: int = typer.Option(4096, min=16, help="Points per step."),
-    seed: int = typer.Option(0, help="Seed."),
+    seed: int = typer.Option(0, min=0, max=MAX_SEED, help="Seed."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing dataset."),
 ) -> None:
     """Write seeded synthetic demonstrations (coloured boxes set the orientation) for trying `train`."""
@@ -66,7 +67,7 @@ def record_demos(
     episodes: int = typer.Option(3, "--episodes", min=1, help="Successful episodes to keep."),
     out: Path = typer.Option(..., "--out", help="Dataset directory to write (.zarr)."),
     input_: str = typer.Option("simulated", "--input", help="simulated (scripted demonstrator) or gamepad."),
-    seed: int = typer.Option(0, "--seed", help="First layout seed; S, S+1, ... are tried."),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="First layout seed; S, S+1, ... are tried."),
     frames: int = typer.Option(256, "--frames", min=2, help="Stored steps per episode (256 HITL-D, 1024 HGD)."),
     max_attempts: int | None = typer.Option(None, "--max-attempts", help="Seeds to try (default 10 x episodes)."),
     keep_failed: bool = typer.Option(False, "--keep-failed", help="Fill up with the longest failed attempts."),

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from hitl_study.constants import MAX_SEED
 from hitl_study.cli import app
 from hitl_study.errors import UserInputError
 
@@ -33,7 +34,7 @@ def tasks(ctx: typer.Context) -> None:
 @tasks_app.command()
 def preview(
     task: str = typer.Argument(..., help="Task name (see `hitl-study tasks`)."),
-    seed: int = typer.Option(0, help="Layout seed."),
+    seed: int = typer.Option(0, min=0, max=MAX_SEED, help="Layout seed."),
     region: str = typer.Option("id", help="Layout region: id (in-distribution) or ood (border)."),
     out: Path = typer.Option(Path("scene.png"), help="PNG to write; the layout JSON goes beside it."),
 ) -> None:

@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from hitl_study.constants import MAX_SEED
 from hitl_study.cli import app
 
 
@@ -17,7 +18,7 @@ def simulate(
     protocol: Path = typer.Argument(..., help="Protocol YAML file."),
     participants: int = typer.Option(..., "--participants", min=1, help="Number of simulated participants (S01 ..)."),
     data: Path = typer.Option(..., "--data", help="Study data directory (created when missing)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the participants' draws."),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Seed of the participants' draws."),
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""

@@ -14,6 +14,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from hitl_study.constants import MAX_SEED
 from hitl_study.atomic import check_output_file
 from hitl_study.cli import app
 from hitl_study.errors import UserInputError
@@ -59,7 +60,7 @@ def survey(
     out: Path = typer.Option(Path("answers.json"), help="File for answers and scores, .json or "
                              ".csv (the format follows the extension); an unfinished one is "
                              "resumed."),
-    seed: int | None = typer.Option(None, help="Seed for the comparisons' order and sides "
+    seed: int | None = typer.Option(None, min=0, max=MAX_SEED, help="Seed for the comparisons' order and sides "
                                     "(default: the resumed file's, or a random one)."),
     weighted: bool = typer.Option(False, help="NASA-TLX: ask the 15 pairwise comparisons."),
     option: list[str] = typer.Option([], help="A form option, NAME=true|false (repeatable)."),

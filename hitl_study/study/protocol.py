@@ -23,8 +23,7 @@ from hitl_study.registry import CONTROLLERS, FORMS, TASKS
 BLOCK_ORDERS = ("method-major", "task-major")
 SCHEMES = ("balanced-latin-square", "random", "fixed")
 
-#: Seeds are non-negative and fit the 32 bits numpy's legacy seeding and SQLite both take.
-MAX_SEED = 2**32 - 1
+from hitl_study.constants import MAX_SEED  # noqa: E402  (re-exported: protocol seeds)
 #: The default ``participant_id_pattern``: pseudonyms such as ``P01`` (docs/study.md).
 DEFAULT_PARTICIPANT_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 

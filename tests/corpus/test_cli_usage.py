@@ -77,6 +77,20 @@ def test_the_walk_finds_the_number_options():
         ("survey", "--seed"), ("train-all", "--steps")}
 
 
+SEED_CASES = [(p, o, bad) for p, o, _ in dict.fromkeys((p, o, None) for p, o, _ in NUMBER_CASES)
+              if o == "--seed" for bad in ("-1", str(2**32))]
+
+
+@pytest.mark.parametrize("path, option, bad", SEED_CASES,
+                         ids=[f"{' '.join(p)} {o} {b}" for p, o, b in SEED_CASES])
+def test_a_seed_outside_0_to_2_32_is_one_line(path, option, bad, capsys):
+    assert_refused([*path, option, bad], capsys, mentions=(f"Invalid value for '{option}'",))
+
+
+def test_the_walk_finds_the_seed_options():
+    assert {" ".join(p) for p, _, _ in SEED_CASES} >= {"simulate", "survey", "record-demos"}
+
+
 @pytest.mark.parametrize("argv, mentions", [
     (["--no-such-option"], ("No such option",)),
     (["no-such-command"], ("No such command 'no-such-command'",)),
