@@ -10,14 +10,12 @@ import pytest
 
 from hitl_study import constants as C
 from hitl_study.cli import main
-from hitl_study.control import CartesianController
-from hitl_study.registry import CONTROLLERS, TASKS
-from hitl_study.sim.tasks.unstack import Unstack
 from hitl_study.study.protocol import load_protocol
 from hitl_study.study.runner import run_session
 from hitl_study.study.standin import StandInApparatus, StandInRespondent
 from hitl_study.study.store import Store
 from tests.analysis.conftest import read_results, write_spec
+from tests.study.conftest import register_stand_in_names
 
 METHODS = ("an_alpha", "an_beta", "an_gamma")
 TASK_IDS = ("an_reach", "an_place")
@@ -38,14 +36,7 @@ forms:
 def store_dir(tmp_path_factory):
     """Exports of three stand-in sessions, P01 then marked real (a stand-in session is always
     flagged synthetic, and a real one needs a person), S02 and S03 left synthetic."""
-    # real components under names of their own (the stand-in apparatus never builds them, but
-    # the session records each method's resolved config)
-    for name in METHODS:
-        if name not in CONTROLLERS:
-            CONTROLLERS.add(name, CartesianController)
-    for name in TASK_IDS:
-        if name not in TASKS:
-            TASKS.add(name, Unstack)
+    register_stand_in_names(METHODS, TASK_IDS)
     root = tmp_path_factory.mktemp("analysis_export")
     (root / "protocol.yaml").write_text(PROTOCOL)
     loaded = load_protocol(root / "protocol.yaml")

@@ -6,39 +6,28 @@ from pathlib import Path
 
 import pytest
 
-from hitl_study.control.base import Controller
 from hitl_study.registry import CONTROLLERS, TASKS
 
 TEST_CONTROLLERS = ("core_alpha", "core_beta", "core_gamma")
 TEST_TASKS = ("core_reach", "core_place")
 
 
-class CoreController(Controller):
-    """A controller that is never stepped (the stand-in apparatus runs no controller), only
-    configured: the session provenance records its resolved config."""
-
-    def command(self, device, state):  # pragma: no cover - never stepped
-        raise NotImplementedError
-
-    def axes_used(self, mode):  # pragma: no cover
-        return ()
-
-    def dofs(self, mode):  # pragma: no cover
-        return ()
-
-
-def _register() -> None:
-    # real components under names of their own: a protocol is checked against them (params,
-    # signature) before a session; the stand-in apparatus never builds them
+def register_stand_in_names(controllers=TEST_CONTROLLERS, tasks=TEST_TASKS) -> None:
+    """Real components under names of their own: a protocol is checked against them (params,
+    signature) before a session, and the session records their resolved configs; the stand-in
+    apparatus never builds them."""
     from hitl_study.control import CartesianController
     from hitl_study.sim.tasks.unstack import Unstack
 
-    for name in TEST_CONTROLLERS:
+    for name in controllers:
         if name not in CONTROLLERS:
             CONTROLLERS.add(name, CartesianController)
-    for name in TEST_TASKS:
+    for name in tasks:
         if name not in TASKS:
             TASKS.add(name, Unstack)
+
+
+_register = register_stand_in_names
 
 
 @pytest.fixture(autouse=True)
