@@ -9,7 +9,7 @@ no store (or a store without sessions) behind.
 from __future__ import annotations
 
 import sqlite3
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -260,15 +260,17 @@ def test_a_huge_file_is_refused_without_reading_it(tmp_path, capsys):
     assert_refused(["protocol", "validate", path], capsys, mentions=("bytes",))
 
 
-def test_an_alias_bomb_is_refused_in_well_under_a_second(tmp_path, capsys):
+def test_an_alias_bomb_is_refused_without_expanding_it(tmp_path, capsys):
     lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
     lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 9)]
     path = tmp_path / "protocol.yaml"
     path.write_text(BASE + "\n".join(lines) + "\ndescription: *a8\n")
     assert path.stat().st_size < 1000
-    started = time.perf_counter()
+    tracemalloc.start()  # memory, not time: a count the machine's load does not change
     assert_refused(["protocol", "validate", path], capsys, mentions=("aliases are expanded",))
-    assert time.perf_counter() - started < 0.5
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20e6  # expanded, the 9 x 9 bomb holds 9**9 strings: gigabytes
 
 
 def test_a_huge_value_is_echoed_short(tmp_path, capsys):

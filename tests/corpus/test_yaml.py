@@ -4,7 +4,7 @@ expansion before anything expands them)."""
 
 from __future__ import annotations
 
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -73,14 +73,16 @@ def _argv(kind: str, path: Path) -> list[str]:
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
 @pytest.mark.parametrize("case", sorted(DOCUMENTS))
-def test_hostile_yaml_is_one_line_quickly(kind, case, tmp_path, capsys):
+def test_hostile_yaml_is_one_line_without_expanding_it(kind, case, tmp_path, capsys):
     text, words = DOCUMENTS[case]
     path = tmp_path / KINDS[kind][1]
     path.write_text(text, encoding="utf-8")
     assert_refused(_argv(kind, path), capsys, mentions=(str(path), words), stdin="")
-    started = time.perf_counter()  # again, with the command's modules imported: the load itself
+    tracemalloc.start()  # again, with the command's modules imported: the load itself
     assert_refused(_argv(kind, path), capsys, mentions=(str(path), words), stdin="")
-    assert time.perf_counter() - started < 1.0  # a shared, loaded machine: generous
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 20e6  # memory, not time (load-independent); an expanded bomb needs gigabytes
     assert not (tmp_path / "out").exists() and not (tmp_path / "answers.json").exists()
 
 
