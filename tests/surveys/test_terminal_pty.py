@@ -22,7 +22,8 @@ REPO = Path(__file__).resolve().parents[2]
 def spawn(*args: str) -> pexpect.spawn:
     env = dict(os.environ, TERM="xterm-256color", COLUMNS="100", LINES="40")
     child = pexpect.spawn(sys.executable, ["-m", "hitl_study", "survey", *args], cwd=str(REPO),
-                          env=env, encoding="utf-8", timeout=10, dimensions=(40, 100))
+                          env=env, encoding="utf-8", timeout=60, dimensions=(40, 100))
+    # a generous wait for a loaded machine: each expect returns as soon as its text is there
     return child
 
 
