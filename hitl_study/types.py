@@ -193,6 +193,10 @@ class Phase:
         The target orientation turned about the base's vertical axis by any multiple of this (rad)
         is as good (a symmetric grasp: a cube's four face pairs, a handle from either side); None:
         only the target itself.
+    free_yaw : bool
+        Any turn of the target about the base's vertical axis is as good: only the tool's tilt
+        counts (a cube carried to a plate and set down on it, whose turn on the plate does not
+        matter). Takes precedence over ``yaw_period``.
     capture_deg : float or None
         The largest orientation error the task's physics accepts in this phase (a shaft's lean
         that still enters a bore, a cross's yaw that still passes its hole's clearance): what a
@@ -212,6 +216,7 @@ class Phase:
     position_tolerance_m: float = 0.01
     orientation_tolerance_deg: float = 5.0
     yaw_period: float | None = None
+    free_yaw: bool = False
     capture_deg: float | None = None
     anchor: np.ndarray | None = None
 
@@ -232,7 +237,9 @@ class Phase:
         -------
         scipy Rotation or None
             None when any orientation will do; with ``yaw_period`` the target turned about the
-            base's vertical axis by the multiple of the period that is nearest ``current``.
+            base's vertical axis by the multiple of the period that is nearest ``current``; with
+            ``free_yaw`` the target turned about the vertical as ``current`` is (the twist about
+            z of ``current * target^-1``, its swing-twist decomposition).
         """
         # imported here, not at the top: this module stays free of everything but numpy
         from scipy.spatial.transform import Rotation
@@ -240,6 +247,9 @@ class Phase:
         if self.target_quaternion is None:
             return None
         target = Rotation.from_quat(self.target_quaternion)
+        if self.free_yaw:
+            x, y, z, w = (current * target.inv()).as_quat()
+            return Rotation.from_euler("z", 2.0 * np.arctan2(z, w)) * target
         if not self.yaw_period:
             return target
         turns = np.arange(int(round(2 * np.pi / self.yaw_period))) * self.yaw_period

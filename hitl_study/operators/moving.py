@@ -29,7 +29,7 @@ def phase_errors(phase: Phase, state: RobotState,
     """
     e_p = np.asarray(phase.target_position, dtype=float) - np.asarray(state.ee_position)
     current = Rotation.from_quat(state.ee_quaternion)
-    target = phase.nearest_target(current) if symmetric else (
+    target = phase.nearest_target(current) if symmetric or phase.free_yaw else (
         None if phase.target_quaternion is None else Rotation.from_quat(phase.target_quaternion))
     if target is None:
         return e_p, np.zeros(3)

@@ -110,10 +110,11 @@ class Unstack(Task):
                 ]
             above = np.array([slot[0], slot[1], place_z + CUBE + HOVER])
             target = np.array([slot[0], slot[1], place_z])
+            # a held cube's turn about the vertical does not matter on the plate: only its tilt
             phases += [
-                Phase("lift", cube, lift_pos, tool_quat, None, 0.02, 15.0),
-                Phase("transport", cube, above, tool_quat, None, 0.015, 10.0),
-                Phase("place", cube, target, tool_quat, None, 0.008, 10.0),
-                Phase("release", cube, target, tool_quat, "open", 0.01, 10.0),
+                Phase("lift", cube, lift_pos, tool_quat, None, 0.02, 15.0, free_yaw=True),
+                Phase("transport", cube, above, tool_quat, None, 0.015, 10.0, free_yaw=True),
+                Phase("place", cube, target, tool_quat, None, 0.008, 10.0, free_yaw=True),
+                Phase("release", cube, target, tool_quat, "open", 0.01, 10.0, free_yaw=True),
             ]
         return phases
