@@ -44,6 +44,9 @@ def validate_participants(
     methods: str = typer.Option("cartesian,point_and_go", "--methods", help="Comma-separated controllers."),
     timeout_s: float = typer.Option(180.0, "--timeout", help="Trial timeout, s."),
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
+    familiarization: float = typer.Option(
+        60.0, "--familiarization", min=0.0, max=600.0,
+        help="Practice with the method before each trial, s (0: none; the study's is 60)."),
     out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
     report: Path = typer.Option(None, "--report", help="Write a calibration report (report.md, "
                                 "figures, data) against published human figures to this directory."),
@@ -52,8 +55,9 @@ def validate_participants(
     from hitl_study.workflows.validate import validate_participants as run_validation
 
     summary = run_validation(seeds, tasks.split(","), methods.split(","), timeout_s=timeout_s,
-                             jobs=jobs, out=out, report=report)
-    table = Table(title=f"simulated participants, {seeds} seeds, timeout {timeout_s:g} s")
+                             jobs=jobs, out=out, report=report, familiarization_s=familiarization)
+    table = Table(title=f"simulated participants, {seeds} seeds, {familiarization:g} s "
+                  f"familiarization, timeout {timeout_s:g} s")
     for col in ("task", "method", "success_rate", "mean_time_s", "mean_switches", "mean_resets"):
         table.add_column(col)
     for r in summary:

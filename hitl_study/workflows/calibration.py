@@ -128,11 +128,13 @@ def _band(ref: dict, pattern: str) -> str:
     return f"{pattern.format(lo)}-{pattern.format(hi)}"
 
 
-def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[str]) -> str:
+def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[str],
+               practice: str) -> str:
     lines = ["# Simulated participants against published human figures", "",
              "Written by `hitl-study validate-participants --report`. Each statistic of the "
              "simulated participants stands beside a human figure and its source; none of the "
-             "sources is the study this toolkit reproduces.", "",
+             f"sources is the study this toolkit reproduces. Familiarization before each trial: "
+             f"{practice}.", "",
              "## Per task and method", "",
              "| task | method | n | success | mean time, s | CV of time | switches / min | "
              "switching share | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
@@ -205,6 +207,9 @@ def write_report(rows: list[dict], out_dir: Path) -> list[str]:
         "reaction_time_s": _summary(people["reaction_time_s"]),
         "correction_time_s": _summary(people["correction_time_s"]),
         "rotation_s_per_deg": rotation}, indent=1, default=str))
+    practice = sorted({float(r.get("familiarization_s", 0.0)) for r in rows})
+    practice_text = ", ".join(f"{s:g} s" for s in practice) if any(practice) else "none"
     (out_dir / "report.md").write_text(_report_md(stats, people, rotation,
-                                                  [f for f in figures if f.endswith(".png")]))
+                                                  [f for f in figures if f.endswith(".png")],
+                                                  practice_text))
     return sorted(p.name for p in out_dir.iterdir())

@@ -1,7 +1,9 @@
 """Check that simulated participants can do the tasks: success rate, time and switches per method.
 
 Every seed is a different participant (its own draw) on the task's layout seed 0, the layout all
-participants of the stage-1 study saw.
+participants of the stage-1 study saw. As in a protocol, the participant first practises with the
+method for ``familiarization_s`` (60 s by default, the study's) on the practice layout (seed 1), so a
+trial measures a participant who has met the method, not one who is learning its axes.
 """
 
 from __future__ import annotations
@@ -17,14 +19,16 @@ from hitl_study.types import EventKind
 
 def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 180.0,
                         control_hz: float = 30.0, layout_seed: int = 0,
-                        params: dict | None = None) -> dict:
+                        params: dict | None = None, familiarization_s: float = 60.0,
+                        practice_seed: int = 1) -> dict:
     """One trial of participant ``seed`` on ``task`` with controller ``method``.
 
     Returns
     -------
     dict
         ``task``, ``method``, ``seed``, ``success`` (bool), ``time_s`` (timeout when not
-        successful), ``switches``, ``resets_required``, ``resets_requested``; for the calibration
+        successful), ``switches``, ``resets_required``, ``resets_requested``,
+        ``familiarization_s``; for the calibration
         report (workflows/calibration.py): ``switch_time_s`` (stopped to switch until moving
         again, summed), ``mental_rotation_s`` (summed), ``corrections_s`` (per axis found the wrong
         way round: how long it was pushed before), ``reaction_time_s``, ``skill`` and
@@ -33,6 +37,8 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     Notes
     -----
     Resets are handled as the session runner does: the scene is put back, the clock runs on.
+    Familiarization (``familiarization_s`` > 0) is the runner's: free practice on layout
+    ``practice_seed``, put back after a success or a reset; its events are not counted.
     """
     from hitl_study.operators.params import draw_participant, participant_seed
     from hitl_study.operators.participant import SimulatedParticipant
@@ -42,7 +48,7 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     pseed = participant_seed(0, f"V{seed:03d}")
     params_drawn = draw_participant(pseed)
     source = SimulatedParticipant(params_drawn, seed=pseed, control_hz=control_hz)
-    apparatus = SimApparatus(source, control_hz=control_hz)
+    apparatus = SimApparatus(source, control_hz=control_hz, practice_seed=practice_seed)
     resets = {"required": 0, "requested": 0}
     switches = 0
     success = False
@@ -51,6 +57,8 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     try:
         apparatus.begin_block(MethodSpec(controller=method, params=params or {}),
                               TaskSpec(task=task))
+        if familiarization_s > 0:
+            apparatus.familiarize(familiarization_s, lambda: False)
         apparatus.start_trial(1, layout_seed)
         for ticks in range(1, int(round(timeout_s * control_hz)) + 1):
             report = apparatus.tick()
@@ -68,6 +76,7 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     return {"task": task, "method": method, "seed": int(seed), "success": success,
             "time_s": ticks / control_hz if success else timeout_s, "switches": int(switches),
             "resets_required": resets["required"], "resets_requested": resets["requested"],
+            "familiarization_s": float(familiarization_s),
             **timing, "reaction_time_s": params_drawn.reaction_time_s, "skill": params_drawn.skill,
             "rotation_s_per_deg": params_drawn.rotation_s_per_deg}
 
@@ -83,12 +92,13 @@ def _add_timing(timing: dict, events: list) -> None:
             timing["corrections_s"].append(float(data["after_s"]))
 
 
-def _run(args: tuple) -> dict:
-    return run_simulated_trial(*args)
+def _run(kwargs: dict) -> dict:
+    return run_simulated_trial(**kwargs)
 
 
 def validate(seeds: Iterable[int], tasks: Iterable[str], methods: Iterable[str],
-             timeout_s: float = 180.0, jobs: int = 1) -> list[dict]:
+             timeout_s: float = 180.0, jobs: int = 1,
+             familiarization_s: float = 60.0) -> list[dict]:
     """:func:`run_simulated_trial` for every seed x task x method (``jobs`` processes, progress bar).
 
     Returns
@@ -98,7 +108,9 @@ def validate(seeds: Iterable[int], tasks: Iterable[str], methods: Iterable[str],
     """
     from rich.progress import track
 
-    jobs_list = [(t, m, s, timeout_s) for t in tasks for m in methods for s in seeds]
+    jobs_list = [{"task": t, "method": m, "seed": s, "timeout_s": timeout_s,
+                  "familiarization_s": familiarization_s}
+                 for t in tasks for m in methods for s in seeds]
     if jobs <= 1:
         return [_run(a) for a in track(jobs_list, description="simulated trials")]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
@@ -127,7 +139,8 @@ def summarize(rows: list[dict]) -> list[dict]:
 
 def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[str], *,
                           timeout_s: float = 180.0, jobs: int = 1, out: Path | None = None,
-                          report: Path | None = None) -> list[dict]:
+                          report: Path | None = None,
+                          familiarization_s: float = 60.0) -> list[dict]:
     """``validate-participants``: run the trials, write the rows and the calibration report.
 
     Parameters
@@ -139,6 +152,8 @@ def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[st
         Trial timeout, s.
     jobs : int
         Parallel worker processes.
+    familiarization_s : float
+        Practice with the method before the trial, s (0: none).
     out : Path, optional
         Where the per-trial rows go as JSON.
     report : Path, optional
@@ -159,7 +174,8 @@ def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[st
         check_output_file(out, "a JSON file")
     if report is not None:
         check_replaceable(report.absolute())
-    rows = validate(range(seeds), tasks, methods, timeout_s=timeout_s, jobs=jobs)
+    rows = validate(range(seeds), tasks, methods, timeout_s=timeout_s, jobs=jobs,
+                    familiarization_s=familiarization_s)
     if out is not None:
         write_json_atomic(out, rows)
     if report is not None:
