@@ -140,8 +140,12 @@ def _root(
 
 
 def _usage_line(exc: ClickException) -> str:
-    """``<command>: <click's message> (see --help)``, on one line."""
+    """``<command>: <click's message> (see --help)``, on one line; a range check names the
+    value it refused."""
     message = " ".join(exc.format_message().split())
+    errors = getattr(exc.__cause__, "errors", None)  # typer's range checks are pydantic's
+    if callable(errors) and errors() and "input" in errors()[0]:
+        message = f"{message}, got {errors()[0]['input']!r}"
     ctx = getattr(exc, "ctx", None)
     if ctx is None:
         return message

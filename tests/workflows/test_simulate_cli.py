@@ -81,3 +81,13 @@ def test_validate_participants_refuses_an_unknown_name_before_any_trial(tmp_path
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: unknown controller 'nope' (known: cartesian,")
     assert "simulated trials" not in result.stdout and not out.exists()
+
+
+def test_validate_participants_refuses_a_negative_familiarization(tmp_path):
+    out = tmp_path / "rows.json"
+    result = subprocess.run([*CLI, "validate-participants", "--seeds", "1", "--familiarization", "-5",
+                             "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--familiarization" in lines[0] and "-5" in lines[0], lines
+    assert not out.exists()

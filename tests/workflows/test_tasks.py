@@ -43,3 +43,15 @@ def test_point_and_go_participant_escapes_the_joint_limit_orients_in_mode_1_and_
     assert "participant_stuck" not in events
     assert "grasped" in events, events
     assert report.mode_switches >= 2  # to orient and back
+
+
+def test_familiarization_comes_first_and_its_learning_carries_into_the_trial():
+    # participant 2 has one of Cartesian's tool-axis turns the wrong way round: found out in the
+    # trial without practice, in the 30 s of practice with it (whose events are not the trial's)
+    cold = run_simulated_trial("shape_match", "cartesian", 2, timeout_s=90.0, familiarization_s=0.0)
+    warm = run_simulated_trial("shape_match", "cartesian", 2, timeout_s=90.0,
+                               familiarization_s=30.0)
+    assert cold["success"] and warm["success"]
+    assert (cold["familiarization_s"], warm["familiarization_s"]) == (0.0, 30.0)
+    assert len(cold["corrections_s"]) == 1
+    assert warm["corrections_s"] == []
