@@ -108,3 +108,32 @@ def test_only_the_command_line_imports_the_command_line(entry: str) -> None:
                  for path in sources() if not on_the_command_line(path)
                  for name in sorted(imported_modules(path)) if within(name, (entry,))]
     assert offenders == []
+
+
+METHOD_NAMES = ("cartesian", "point_and_go", "hitl_d", "hitl_hgd", "hitl_oracle", "six_dof")
+
+
+def _compares_a_method_name(node: ast.Compare) -> bool:
+    """``x == "hitl_d"``, ``"hitl_hgd" != y``, ``x == HITL_D``: a branch on a method's name."""
+    sides = [node.left, *node.comparators]
+    if not any(isinstance(op, (ast.Eq, ast.NotEq, ast.In, ast.NotIn)) for op in node.ops):
+        return False
+    for side in sides:
+        if isinstance(side, ast.Constant) and side.value in METHOD_NAMES:
+            return True
+        if isinstance(side, ast.Name) and side.id in ("HITL_D", "HITL_HGD"):
+            return True
+        if isinstance(side, (ast.Tuple, ast.List, ast.Set)) and any(
+                isinstance(e, ast.Constant) and e.value in METHOD_NAMES for e in side.elts):
+            return True
+    return False
+
+
+def test_no_branch_on_a_method_name():
+    """Methods differ by composition (their config, source and view), never by ``if name == ...``."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, ast.Compare) and _compares_a_method_name(node):
+                found.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}")
+    assert found == []

@@ -99,17 +99,69 @@ def policy_camera(scene: Any, size: tuple[int, int] | None) -> Any:
     return Camera(scene.world.client, dataclasses.replace(config, width=int(size[0]), height=int(size[1])))
 
 
+class ColourCloudView:
+    """What HITL-D's policy sees: the colour cloud, the end effector's position and the robot's
+    own points (for the self-filter)."""
+
+    def bind(self, config: Any, scene: Any) -> None:
+        self.scene = scene
+
+    def capture(self, cloud: Any, raw: dict) -> dict:
+        raw["cloud"] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
+        # the self-filter's mask: the simulator's ground truth stands in for the arm's model
+        raw["robot_mask"] = self.scene.prompt_mask(cloud, ROBOT_PROMPT)
+        return raw
+
+    def observe(self, config: Any, raw: dict) -> dict:
+        from hitl_study.policy.observations import hitl_d_observation
+
+        return hitl_d_observation(config, raw["cloud"], raw["ee_position"], raw["robot_mask"])
+
+
+class SegmentView:
+    """What HITL-HGD's policy sees: the points of the gripper and the task objects, and the
+    centroids of every prompt (None while one is hidden)."""
+
+    def bind(self, config: Any, scene: Any) -> None:
+        by_key = {prompt_key(p): p for p in scene.prompts()}
+        wanted = (config.gripper_prompt, config.forearm_prompt, *config.task_objects)
+        missing = [k for k in wanted if k not in by_key]
+        if missing:
+            raise UserInputError(
+                f"hitl_hgd checkpoint needs prompts {missing}, which task {scene.task_name!r} lacks")
+        self.scene = scene
+        self._segment_prompts = [by_key[k] for k in (config.gripper_prompt, *config.task_objects)]
+        self._centroid_prompts = [by_key[k] for k in wanted]
+
+    def capture(self, cloud: Any, raw: dict) -> dict:
+        masks = prompt_masks(self.scene, cloud, self._centroid_prompts)
+        segment = np.zeros(len(cloud), dtype=bool)
+        for prompt in self._segment_prompts:
+            segment |= masks[prompt]
+        raw["segmented"] = cloud.xyz[segment]
+        raw["centroids"] = centroids_from_masks(cloud, masks)
+        return raw
+
+    def observe(self, config: Any, raw: dict) -> dict | None:
+        from hitl_study.policy.observations import hitl_hgd_observation
+
+        if not all(np.isfinite(c).all() for c in raw["centroids"].values()):
+            return None
+        return hitl_hgd_observation(config, raw["segmented"], raw["centroids"])
+
+
 class PolicySource:
     """Orientation source backed by a :class:`~hitl_study.policy.modeling.DiffusionPolicy`.
 
-    ``capture(state)`` reads the scene (control thread: one render), ``infer(raw)`` runs
-    perception + inference (any thread). ``target(state)`` does both every ``period`` calls and
-    holds the last target in between; ``latency_s`` is the wall time of the query that produced
-    the held target (capture + perception + inference).
+    ``view`` is what the method's policy sees of the scene (:class:`ColourCloudView`,
+    :class:`SegmentView`). ``capture(state)`` reads the scene (control thread: one render),
+    ``infer(raw)`` runs perception + inference (any thread). ``target(state)`` does both every
+    ``period`` calls and holds the last target in between; ``latency_s`` is the wall time of the
+    query that produced the held target (capture + perception + inference).
     """
 
-    def __init__(self, method: str) -> None:
-        self.method = method
+    def __init__(self, view: Any) -> None:
+        self.view = view
         self.policy = None
         self.scene = None
         self.period = 1
@@ -120,17 +172,8 @@ class PolicySource:
 
     def bind(self, policy: Any, scene: Any, period: int) -> None:
         self.policy, self.scene, self.period = policy, scene, max(1, int(period))
-        cfg = policy.config
-        self._camera = policy_camera(scene, cfg.camera_size)
-        if self.method == "hitl_hgd":
-            by_key = {prompt_key(p): p for p in scene.prompts()}
-            wanted = (cfg.gripper_prompt, cfg.forearm_prompt, *cfg.task_objects)
-            missing = [k for k in wanted if k not in by_key]
-            if missing:
-                raise UserInputError(
-                    f"hitl_hgd checkpoint needs prompts {missing}, which task {scene.task_name!r} lacks")
-            self._segment_prompts = [by_key[k] for k in (cfg.gripper_prompt, *cfg.task_objects)]
-            self._centroid_prompts = [by_key[k] for k in wanted]
+        self._camera = policy_camera(scene, policy.config.camera_size)
+        self.view.bind(policy.config, scene)
         self.reset()
 
     def reset(self) -> None:
@@ -144,18 +187,7 @@ class PolicySource:
         cloud = self._camera.point_cloud(self._camera.render(), in_base=True) \
             if self._camera is not None else self.scene.point_cloud(in_base=True)
         raw = {"t0": start, "ee_position": np.asarray(state.ee_position, dtype=float)}
-        if self.method == "hitl_d":
-            raw["cloud"] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
-            # the self-filter's mask: the simulator's ground truth stands in for the arm's model
-            raw["robot_mask"] = self.scene.prompt_mask(cloud, ROBOT_PROMPT)
-            return raw
-        masks = prompt_masks(self.scene, cloud, self._centroid_prompts)
-        segment = np.zeros(len(cloud), dtype=bool)
-        for prompt in self._segment_prompts:
-            segment |= masks[prompt]
-        raw["segmented"] = cloud.xyz[segment]
-        raw["centroids"] = centroids_from_masks(cloud, masks)
-        return raw
+        return self.view.capture(cloud, raw)
 
     def observe(self, raw: dict) -> dict | None:
         """The policy's observation of a captured frame (None: a HITL-HGD prompt is hidden).
@@ -163,14 +195,7 @@ class PolicySource:
         The same functions build the training set from stored frames
         (:func:`hitl_study.policy.observations.step_observation`), with the same seed.
         """
-        from hitl_study.policy.observations import hitl_d_observation, hitl_hgd_observation
-
-        cfg = self.policy.config
-        if self.method == "hitl_d":
-            return hitl_d_observation(cfg, raw["cloud"], raw["ee_position"], raw["robot_mask"])
-        if not all(np.isfinite(c).all() for c in raw["centroids"].values()):
-            return None
-        return hitl_hgd_observation(cfg, raw["segmented"], raw["centroids"])
+        return self.view.observe(self.policy.config, raw)
 
     def infer(self, raw: dict) -> np.ndarray:
         """Perception + inference on a captured observation; sets ``latency_s``."""
@@ -227,7 +252,8 @@ class PolicySharedController(SharedOrientationController):
     """
 
     config_class = PolicySharedConfig
-    method: ClassVar[str] = ""
+    method: ClassVar[str] = ""  # the checkpoints' method (their file names and config.method)
+    view: ClassVar[type] = ColourCloudView  # what the method's policy sees of the scene
 
     @classmethod
     def check_resources(cls, config: PolicySharedConfig, tasks: Any) -> None:
@@ -247,7 +273,7 @@ class PolicySharedController(SharedOrientationController):
                                      f"{cls.method} one", key=key)
 
     def __init__(self, config: PolicySharedConfig | None = None) -> None:
-        self.policy_source = PolicySource(self.method)
+        self.policy_source = PolicySource(self.view())
         super().__init__(config if config is not None else PolicySharedConfig(), source=self.policy_source)
 
     @classmethod
@@ -307,8 +333,10 @@ class HitlHgdController(PolicySharedController):
     """HITL-HGD: user translation; orientation from the segmented-cloud + constraint-vector policy."""
 
     method = "hitl_hgd"
+    view = SegmentView
     description = "HITL-HGD: user translation, orientation from a diffusion policy (segments + constraints)"
 
 
-__all__ = ["GRIPPER_PROMPT", "FOREARM_PROMPT", "HitlDController", "HitlHgdController",
-           "PolicySharedConfig", "PolicySharedController", "PolicySource", "resolve_checkpoint"]
+__all__ = ["GRIPPER_PROMPT", "FOREARM_PROMPT", "ColourCloudView", "HitlDController",
+           "HitlHgdController", "PolicySharedConfig", "PolicySharedController", "PolicySource",
+           "SegmentView", "resolve_checkpoint"]

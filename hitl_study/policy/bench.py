@@ -62,7 +62,7 @@ def _latency(config, demos, step: dict, reps: int) -> dict:
     policy.action_normalizer.fit(torch.zeros(2, config.action_dim))
     out = {"params_millions": round(sum(p.numel() for p in policy.parameters()) / 1e6, 3),
            "perception_ms": round(_median_ms(lambda: step_observation(config, step, demos), reps), 2)}
-    if config.method == "hitl_hgd":  # a segmentation large enough for the voxel-grid rule (> 20k points)
+    if config.segments_by_prompt:  # a segmentation large enough for the voxel-grid rule (> 20k points)
         crowded = {**step, K.POINT_LABELS: np.where(step[K.POINT_LABELS] == 0, 3, step[K.POINT_LABELS])}
         out["perception_voxel_rule_ms"] = round(
             _median_ms(lambda: step_observation(config, crowded, demos), max(1, reps // 5)), 2)

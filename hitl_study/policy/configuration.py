@@ -221,6 +221,8 @@ class PolicyConfig:
     point_channels: ClassVar[int] = 3
     action_dim: ClassVar[int] = 0
     euler_action: ClassVar[bool] = False  # the action is Euler angles (with a reference rotation)
+    # observes prompt-segmented objects (their points and centroids), so it needs task_objects
+    segments_by_prompt: ClassVar[bool] = False
 
     preset: str = DEFAULT_PRESET
     n_points: int = 1024
@@ -251,6 +253,11 @@ class PolicyConfig:
         _dims((self.state_hidden_dim,), "state_hidden_dim")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise UserInputError(f"must be an integer (got {self.seed!r})", key="seed")
+
+    @property
+    def augments_rotation(self) -> bool:
+        """Training rotates observations and labels at random (rotation simulation)."""
+        return False
 
     def to_dict(self) -> dict:
         """Plain, JSON-able dict including ``method`` (what checkpoints store)."""
@@ -345,6 +352,7 @@ class HitlHgdConfig(PolicyConfig):
     method: ClassVar[str] = HITL_HGD
     point_channels: ClassVar[int] = 3
     action_dim: ClassVar[int] = 6
+    segments_by_prompt: ClassVar[bool] = True
 
     n_points: int = 1024
     task_objects: tuple[str, ...] = ()
@@ -377,6 +385,10 @@ class HitlHgdConfig(PolicyConfig):
     @property
     def state_dim(self) -> int:
         return 4 * len(self.task_objects)
+
+    @property
+    def augments_rotation(self) -> bool:
+        return any(a > 0 for a in self.rotation_augmentation_deg)
 
 
 CONFIG_CLASSES: dict[str, type[PolicyConfig]] = {HITL_D: HitlDConfig, HITL_HGD: HitlHgdConfig}

@@ -29,7 +29,7 @@ from rich.progress import Progress
 from hitl_study.errors import UserInputError
 from hitl_study.perception import constraint_vector, crop_box, farthest_point_sample, hgd_downsample
 from hitl_study.policy import keys as K
-from hitl_study.policy.configuration import HITL_D, HITL_HGD, HitlDConfig, HitlHgdConfig, PolicyConfig
+from hitl_study.policy.configuration import HitlDConfig, HitlHgdConfig, PolicyConfig
 from hitl_study.policy.dataset import Demonstrations, subsample_indices
 from hitl_study.policy.modeling import matrix_to_action
 from scipy.spatial.transform import Rotation, Slerp
@@ -161,20 +161,33 @@ def step_observation(config: PolicyConfig, step: dict, demos: Demonstrations, se
     dict
         As :func:`hitl_d_observation` or :func:`hitl_hgd_observation`.
     """
-    pose = demos.camera_to_base
-    cloud = np.asarray(step[K.POINT_CLOUD])
-    if config.method == HITL_D:
-        cloud = cloud.astype(np.float64)
-        cloud = np.concatenate([_to_base(cloud[:, :3], pose), cloud[:, 3:]], axis=1)
-        mask = _label_rows(step, demos, K.ROBOT_PROMPT_KEYS) if config.self_filter else None
-        return hitl_d_observation(config, cloud, step[K.EE_POSITION], mask, seed)
+    observe = next(f for kind, f in _STEP_OBSERVERS.items() if isinstance(config, kind))
+    return observe(config, step, demos, seed)
+
+
+def _colour_cloud_step(config: HitlDConfig, step: dict, demos: Demonstrations,
+                       seed: int | None) -> dict:
+    cloud = np.asarray(step[K.POINT_CLOUD]).astype(np.float64)
+    cloud = np.concatenate([_to_base(cloud[:, :3], demos.camera_to_base), cloud[:, 3:]], axis=1)
+    mask = _label_rows(step, demos, K.ROBOT_PROMPT_KEYS) if config.self_filter else None
+    return hitl_d_observation(config, cloud, step[K.EE_POSITION], mask, seed)
+
+
+def _segment_step(config: HitlHgdConfig, step: dict, demos: Demonstrations,
+                  seed: int | None) -> dict:
     if K.POINT_LABELS not in step:
         raise UserInputError("HITL-HGD needs point_labels in the demonstrations", path=demos.path)
+    pose = demos.camera_to_base
     seed = config.seed if seed is None else int(seed)
+    cloud = np.asarray(step[K.POINT_CLOUD])
     segmented = _pre_sample(cloud[_label_rows(step, demos, {config.gripper_prompt, *config.task_objects}), :3],
                             config.fps_input_max, seed)
     centroids = {p: _to_base(np.asarray(c, dtype=np.float64), pose) for p, c in step[K.CENTROIDS].items()}
     return hitl_hgd_observation(config, _to_base(segmented.astype(np.float64), pose), centroids, seed)
+
+
+# each method's observation of a stored step, by its config class
+_STEP_OBSERVERS = {HitlDConfig: _colour_cloud_step, HitlHgdConfig: _segment_step}
 
 
 def label_quaternions(config: PolicyConfig, demos: Demonstrations, indices: np.ndarray) -> np.ndarray:
@@ -237,7 +250,7 @@ def resolve_euler_reference(config: PolicyConfig, demos: Demonstrations, episode
 
 def resolve_task_objects(config: PolicyConfig, demos: Demonstrations) -> PolicyConfig:
     """HITL-HGD config with ``task_objects`` taken from the demonstrations when it has none."""
-    if config.method != HITL_HGD or config.task_objects:
+    if not config.segments_by_prompt or config.task_objects:
         return config
     if not demos.task_objects:
         raise UserInputError("names no task_objects; set task_objects in the policy config", path=demos.path)

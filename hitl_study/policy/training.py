@@ -30,7 +30,7 @@ from hitl_study.errors import UserInputError
 from hitl_study.policy import keys as K
 from hitl_study.policy import rotations
 from hitl_study.policy.checkpoint import load_checkpoint, save_checkpoint
-from hitl_study.policy.configuration import HITL_HGD, PolicyConfig
+from hitl_study.policy.configuration import PolicyConfig
 from hitl_study.policy.dataset import load_demonstrations
 from hitl_study.policy.modeling import DiffusionPolicy
 from hitl_study.policy.observations import build_training_set, resolve_euler_reference, resolve_task_objects
@@ -93,14 +93,12 @@ def rotate_sample(points: torch.Tensor, state: torch.Tensor, action: torch.Tenso
     return points, state, rotations.matrix_to_rotation_6d(label)
 
 
-def _augmenting(config: PolicyConfig) -> bool:
-    return config.method == HITL_HGD and any(a > 0 for a in config.rotation_augmentation_deg)
 
 
 def _fit_normalizers(policy: DiffusionPolicy, data: dict, generator: torch.Generator) -> None:
     state, action = data[K.OBS_STATE], data[K.ACTION]
     config = policy.config
-    if _augmenting(config):  # the fitted range must cover the rotated states and labels
+    if config.augments_rotation:  # the fitted range must cover the rotated states and labels
         copies = 16
         q = random_rotations(copies * len(state), config.rotation_augmentation_deg, generator)
         dummy = torch.zeros((len(q), 1, 3))
@@ -328,7 +326,7 @@ def train(
                     break  # the next step would overrun the budget (at least one step is always run)
             idx = torch.randint(0, frames, (batch,), generator=generator)
             points, state, action = (data[k][idx] for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION))
-            if _augmenting(config):
+            if config.augments_rotation:
                 q = random_rotations(batch, config.rotation_augmentation_deg, generator)
                 points, state, action = rotate_sample(points, state, action, q, n_objects)
             loss = policy.compute_loss(points.to(device), state.to(device), action.to(device), generator)

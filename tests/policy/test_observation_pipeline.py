@@ -10,7 +10,7 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from hitl_study.control.policy_shared import PolicySource
+from hitl_study.control.policy_shared import ColourCloudView, PolicySource
 from hitl_study.operators.demonstrator import DemoStep
 from hitl_study.policy import keys as K
 from hitl_study.policy.dataset import load_demonstrations, write_demonstrations
@@ -58,7 +58,7 @@ def _policy(config) -> DiffusionPolicy:
 
 
 def _run_time(policy, scene) -> tuple[PolicySource, dict]:
-    source = PolicySource("hitl_d")
+    source = PolicySource(ColourCloudView())
     source.bind(policy, scene, 1)
     return source, source.observe(source.capture(scene.robot_state()))
 
