@@ -49,36 +49,46 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     params_drawn = draw_participant(pseed)
     source = SimulatedParticipant(params_drawn, seed=pseed, control_hz=control_hz)
     apparatus = SimApparatus(source, control_hz=control_hz, practice_seed=practice_seed)
-    resets = {"required": 0, "requested": 0}
-    switches = 0
-    success = False
-    ticks = 0
-    timing = {"switch_time_s": 0.0, "mental_rotation_s": 0.0, "corrections_s": []}
     try:
         apparatus.begin_block(MethodSpec(controller=method, params=params or {}),
                               TaskSpec(task=task))
         if familiarization_s > 0:
             apparatus.familiarize(familiarization_s, lambda: False)
         apparatus.start_trial(1, layout_seed)
-        for ticks in range(1, int(round(timeout_s * control_hz)) + 1):
-            report = apparatus.tick()
-            switches = report.mode_switches
-            _add_timing(timing, report.events)
-            if report.success:
-                success = True
-                break
-            if report.required_reset or report.requested_reset:
-                kind = "required" if report.required_reset else "requested"
-                resets[kind] += 1
-                apparatus.reset_trial(kind)
+        row = _trial_loop(apparatus, int(round(timeout_s * control_hz)))
     finally:
         apparatus.close()
+    success, ticks = row.pop("success"), row.pop("ticks")
     return {"task": task, "method": method, "seed": int(seed), "success": success,
-            "time_s": ticks / control_hz if success else timeout_s, "switches": int(switches),
-            "resets_required": resets["required"], "resets_requested": resets["requested"],
+            "time_s": ticks / control_hz if success else timeout_s, **row,
             "familiarization_s": float(familiarization_s),
-            **timing, "reaction_time_s": params_drawn.reaction_time_s, "skill": params_drawn.skill,
+            "reaction_time_s": params_drawn.reaction_time_s, "skill": params_drawn.skill,
             "rotation_s_per_deg": params_drawn.rotation_s_per_deg}
+
+
+def _trial_loop(apparatus, max_ticks: int) -> dict:
+    """Tick until success or ``max_ticks``; resets put the scene back and the clock runs on.
+
+    Returns ``success``, ``ticks``, ``switches``, ``resets_required``, ``resets_requested`` and
+    the timing sums of :func:`_add_timing`.
+    """
+    resets = {"required": 0, "requested": 0}
+    timing = {"switch_time_s": 0.0, "mental_rotation_s": 0.0, "corrections_s": []}
+    switches, success, ticks = 0, False, 0
+    for ticks in range(1, max_ticks + 1):
+        report = apparatus.tick()
+        switches = report.mode_switches
+        _add_timing(timing, report.events)
+        if report.success:
+            success = True
+            break
+        if report.required_reset or report.requested_reset:
+            kind = "required" if report.required_reset else "requested"
+            resets[kind] += 1
+            apparatus.reset_trial(kind)
+    return {"success": success, "ticks": ticks, "switches": int(switches),
+            "resets_required": resets["required"], "resets_requested": resets["requested"],
+            **timing}
 
 
 def _add_timing(timing: dict, events: list) -> None:
