@@ -19,6 +19,7 @@ from typer.core import TyperGroup
 
 from hitl_study import __version__
 from hitl_study.errors import UserInputError
+from hitl_study.extras import missing_extra
 
 try:  # the pinned typer bundles its own click; its exceptions are not click's
     from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
@@ -192,6 +193,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except ClickException as exc:  # a file click could not open, ...
         typer.echo(f"error: {_usage_line(exc)}", err=True)
+        return 2
+    except ModuleNotFoundError as exc:
+        line = missing_extra(exc)
+        if line is None:
+            raise
+        typer.echo(f"error: {line}", err=True)
         return 2
     except OSError as exc:
         if not isinstance(exc, ENVIRONMENT_ERRORS) and exc.errno not in ENVIRONMENT_ERRNOS:

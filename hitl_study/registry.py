@@ -17,6 +17,7 @@ from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from hitl_study.errors import UserInputError, echo
+from hitl_study.extras import missing_extra
 
 T = TypeVar("T")
 
@@ -73,6 +74,7 @@ class Registry(Generic[T]):
         self.accepts = accepts
         self._items: dict[str, T] = {}
         self._loaded = False
+        self._extra_missing: ModuleNotFoundError | None = None  # a built-in module's extra
 
     def register(self, name: str) -> Callable[[T], T]:
         """Decorator that registers ``obj`` under ``name``; a second, different object is refused."""
@@ -99,7 +101,14 @@ class Registry(Generic[T]):
             return
         self._loaded = True
         for module in self.builtin_modules:
-            import_module(module)
+            try:
+                import_module(module)
+            except ModuleNotFoundError as exc:
+                if missing_extra(exc) is None:
+                    raise
+                # the core install: names registered otherwise still work; asking for a
+                # built-in one says which extra to install (cli.py prints it in one line)
+                self._extra_missing = exc
         if self.entry_point_group:
             for ep in entry_points(group=self.entry_point_group):
                 if ep.name not in self._items:
@@ -123,8 +132,15 @@ class Registry(Generic[T]):
         try:
             return self._items[name]
         except KeyError:
+            if self._extra_missing is not None:
+                raise self._extra_missing from None
             known = ", ".join(sorted(self._items)) or "none"
             raise KeyError(f"unknown {self.kind} {echo(name)} (known: {known})") from None
+
+    def missing_extra_hint(self) -> str | None:
+        """Which extra the built-in entries need when it is not installed (None: all loaded)."""
+        self._load()
+        return None if self._extra_missing is None else missing_extra(self._extra_missing)
 
     def names(self) -> list[str]:
         """Sorted registered names."""

@@ -21,8 +21,11 @@ def tasks(ctx: typer.Context) -> None:
     """List the registered tasks and their objects (without a sub-command)."""
     if ctx.invoked_subcommand is not None:
         return
+    from hitl_study.errors import UserInputError
     from hitl_study.registry import TASKS
 
+    if TASKS.missing_extra_hint():
+        raise UserInputError(TASKS.missing_extra_hint())
     console = Console()
     for name in TASKS.names():
         cls = TASKS.get(name)

@@ -219,7 +219,9 @@ def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
             if Path(form_source(name, path.parent)).exists():
                 continue
         known = ", ".join(registry.names()) or "none registered"
+        hint = registry.missing_extra_hint()
         raise UserInputError(
+            f"{registry.kind} {echo(name)} is not available: {hint}" if hint else
             f"unknown {registry.kind} {echo(name)} (known: {known})",
             path=path,
             line=_line_of(document, loc),
