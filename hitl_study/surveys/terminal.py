@@ -156,6 +156,11 @@ def administer(
     console = console or Console(highlight=False)
     read = input_fn or (lambda prompt: console.input(prompt))
     items = items if items is not None else expand_items(form, options, seed)
+    return _resume(console, read, form, items, sink, clock)
+
+
+def _stored_answers(form: Form, items: list[PresentedItem], sink: AnswerSink) -> dict[str, Any]:
+    """The sink's raw answers by item id, refused when ``items`` do not include them all."""
     answers = {item_id: stored.raw for item_id, stored in sink.answered().items()}
     stray = sorted(set(answers) - {it.id for it in items})
     if stray:
@@ -163,41 +168,64 @@ def administer(
             f"stored answers to {stray} do not belong to form {form.name!r} with these options "
             "and seed (was it started with another --seed or option?)"
         )
-    if sink.is_finished():
-        return score_form(form, answers)
-    if answers:
-        console.print(Text(f"Resuming: {len(answers)} of {len(items)} items already answered.",
+    return answers
+
+
+def _greet(console: Console, form: Form, answered: int, total: int) -> None:
+    """Say how far a resumed form got, or show the form's instructions on a fresh start."""
+    if answered:
+        console.print(Text(f"Resuming: {answered} of {total} items already answered.",
                            style="yellow"))
     elif form.instructions:
         console.print(Text(form.instructions))
-    index = _first_unanswered(items, answers)
-    return_to_review = False
+
+
+def _resume(console: Console, read: Callable[[str], str], form: Form,
+            items: list[PresentedItem], sink: AnswerSink,
+            clock: Callable[[], float]) -> dict[str, float]:
+    """Administer ``items`` from where ``sink`` left off (see :func:`administer`)."""
+    answers = _stored_answers(form, items, sink)
+    if sink.is_finished():
+        return score_form(form, answers)
+    _greet(console, form, len(answers), len(items))
     try:
-        while True:
-            if index >= len(items):
-                choice = _review(console, read, form, items, answers)
-                if choice is None:
-                    scores = score_form(form, answers)
-                    sink.finish(scores)
-                    console.print(Text("Thank you. Your answers are saved.", style="bold green"))
-                    return scores
-                index, return_to_review = choice, True
-                continue
-            presented = items[index]
-            try:
-                value, seconds = _ask(console, read, form, presented, len(items),
-                                      answers.get(presented.id), clock)
-            except _Back:
-                if index == 0:
-                    console.print(Text("This is the first item.", style="yellow"))
-                index, return_to_review = max(index - 1, 0), False
-                continue
-            if value is not _KEEP:
-                sink.save(presented.id, value, seconds)
-                answers[presented.id] = value
-            index = len(items) if return_to_review else index + 1
-            return_to_review = False
+        return _navigate(console, read, form, items, answers, sink, clock)
     except EOFError:
         raise FormInterrupted("eof", len(answers), len(items)) from None
     except KeyboardInterrupt:
         raise FormInterrupted("keyboard_interrupt", len(answers), len(items)) from None
+
+
+def _navigate(console: Console, read: Callable[[str], str], form: Form,
+              items: list[PresentedItem], answers: dict[str, Any], sink: AnswerSink,
+              clock: Callable[[], float]) -> dict[str, float]:
+    """Show items and the review screen until the participant confirms, saving each new answer.
+
+    ``answers`` is updated in place, so that an interruption can say how many were given.
+    """
+    index = _first_unanswered(items, answers)
+    return_to_review = False
+    while True:
+        if index >= len(items):
+            choice = _review(console, read, form, items, answers)
+            if choice is None:
+                scores = score_form(form, answers)
+                sink.finish(scores)
+                console.print(Text("Thank you. Your answers are saved.", style="bold green"))
+                return scores
+            index, return_to_review = choice, True
+            continue
+        presented = items[index]
+        try:
+            value, seconds = _ask(console, read, form, presented, len(items),
+                                  answers.get(presented.id), clock)
+        except _Back:
+            if index == 0:
+                console.print(Text("This is the first item.", style="yellow"))
+            index, return_to_review = max(index - 1, 0), False
+            continue
+        if value is not _KEEP:
+            sink.save(presented.id, value, seconds)
+            answers[presented.id] = value
+        index = len(items) if return_to_review else index + 1
+        return_to_review = False
