@@ -57,12 +57,30 @@ def answer_programmatically(
     ValueError
         The sink is already finished, or its synthetic flag differs.
     """
+    _check_sink(form, sink, synthetic)
+    items = items if items is not None else expand_items(form, options, seed)
+    _check_answered_items(form, items, answers)
+    # Validate everything before saving anything, so a bad answer leaves the sink untouched.
+    values = {it.id: validate_answer(it, answers[it.id]) for it in items}
+    for presented in items:
+        sink.save(presented.id, values[presented.id], _seconds(response_times, presented.id))
+    scores = score_form(form, values)
+    sink.finish(scores)
+    return scores
+
+
+def _check_sink(form: Form, sink: AnswerSink, synthetic: bool) -> None:
+    """Refuse a sink flagged otherwise than ``synthetic``, or one already finished."""
     sink_flag = getattr(sink, "synthetic", None)
     if sink_flag is not None and bool(sink_flag) != synthetic:
         raise ValueError(f"sink is synthetic={sink_flag}, answers are synthetic={synthetic}")
     if sink.is_finished():
         raise ValueError(f"form {form.name!r} is already finished in this sink")
-    items = items if items is not None else expand_items(form, options, seed)
+
+
+def _check_answered_items(form: Form, items: list[PresentedItem],
+                          answers: Mapping[str, Any]) -> None:
+    """Refuse an answer to an item not presented, then a presented item without an answer."""
     unexpected = sorted(set(answers) - {it.id for it in items})
     if unexpected:
         raise InvalidAnswer(f"form {form.name!r} presents no item {unexpected[0]!r}",
@@ -70,12 +88,10 @@ def answer_programmatically(
     missing = [it.id for it in items if it.id not in answers]
     if missing:
         raise InvalidAnswer(f"no answer for item {missing[0]!r}", key=missing[0])
-    # Validate everything before saving anything, so a bad answer leaves the sink untouched.
-    values = {it.id: validate_answer(it, answers[it.id]) for it in items}
-    for presented in items:
-        seconds = (response_times if isinstance(response_times, (int, float))
-                   else response_times.get(presented.id, 0.0))
-        sink.save(presented.id, values[presented.id], float(seconds))
-    scores = score_form(form, values)
-    sink.finish(scores)
-    return scores
+
+
+def _seconds(response_times: Mapping[str, float] | float, item_id: str) -> float:
+    """An item's response time: the one value for all, or the item's own (0 when not given)."""
+    seconds = (response_times if isinstance(response_times, (int, float))
+               else response_times.get(item_id, 0.0))
+    return float(seconds)
