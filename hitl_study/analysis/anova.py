@@ -85,6 +85,16 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
     if result["n"] < 2 or len(methods) < 2:
         result["error"] = "needs at least 2 complete participants and 2 methods"
         return result
+    tables = _pingouin_tables(complete, within)
+    if tables is None:
+        result["error"] = _not_computable(result["n"], methods, tasks)
+        return result
+    result["effects"].extend(_effects(tables["np2"], tables["ng2"]))
+    return result
+
+
+def _pingouin_tables(complete: pd.DataFrame, within: list[str] | str) -> dict | None:
+    """pingouin's detailed ANOVA tables with ``np2`` and with ``ng2``; None if not computable."""
     tables = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pingouin/scipy internals (pandas deprecations, 0/0)
@@ -94,39 +104,52 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
                                               subject=C.PARTICIPANT, detailed=True,
                                               correction=True, effsize=effsize)
         except (ZeroDivisionError, ValueError, np.linalg.LinAlgError):
-            # e.g. Mauchly's test with too few participants for the number of cells; the
-            # exception's own text is not for a paper, so the reason is said in words
-            cells_per = len(methods) * max(len(tasks), 1)
-            result["error"] = (f"not computable with n = {result['n']} participants for "
-                               f"{cells_per} cells (the sphericity test and corrections need "
-                               "more participants, or the values do not vary)")
-            return result
-    np2, ng2 = tables["np2"], tables["ng2"]
+            # e.g. Mauchly's test with too few participants for the number of cells
+            return None
+    return tables
+
+
+def _not_computable(n: int, methods: list[str], tasks: list[str]) -> str:
+    """Why the ANOVA failed, in words: the exception's own text is not for a paper."""
+    cells_per = len(methods) * max(len(tasks), 1)
+    return (f"not computable with n = {n} participants for "
+            f"{cells_per} cells (the sphericity test and corrections need "
+            "more participants, or the values do not vary)")
+
+
+def _effects(np2: pd.DataFrame, ng2: pd.DataFrame) -> list[dict]:
+    """One entry per effect row of the tables (the Error row only lends its df)."""
     error_df = None
     if "DF" in np2.columns:  # one-way layout: an Error row carries the denominator df
         error_df = float(np2.loc[np2["Source"] == "Error", "DF"].iloc[0])
+    effects = []
     for i, row in np2.iterrows():
         if row["Source"] == "Error":
             continue
         df1 = float(row["ddof1"] if "ddof1" in np2.columns else row["DF"])
         df2 = float(row["ddof2"]) if error_df is None else error_df
-        eps = _num(row.get("eps"))  # None when undefined (zero variance)
-        eps = None if eps is None else min(eps, 1.0)
-        f_value = _num(row.get("F"))
-        # F is infinite or undefined when the error term has no variance: then no p either
-        p_unc = None if f_value is None else _num(row.get("p_unc"))
-        p_gg = None if f_value is None else _num(row.get("p_GG_corr"))
-        result["effects"].append({
-            N.EFFECT: _effect_name(row["Source"]),
-            "F": f_value, "df1": df1, "df2": df2, "p": p_unc,
-            "eps": eps, "p_gg": p_unc if p_gg is None else p_gg,
-            "df1_gg": None if eps is None else df1 * eps,
-            "df2_gg": None if eps is None else df2 * eps,
-            "np2": _num(row.get("np2")), "ng2": _num(ng2.loc[i].get("ng2")),
-            "mauchly_W": _num(row.get("W_spher")), "mauchly_p": _num(row.get("p_spher")),
-            "sphericity": None if pd.isna(row.get("sphericity")) else bool(row.get("sphericity")),
-        })
-    return result
+        effects.append(_effect(row, ng2.loc[i], df1, df2))
+    return effects
+
+
+def _effect(row: pd.Series, ng2_row: pd.Series, df1: float, df2: float) -> dict:
+    """One effect's statistics, with None where pingouin's value is undefined."""
+    eps = _num(row.get("eps"))  # None when undefined (zero variance)
+    eps = None if eps is None else min(eps, 1.0)
+    f_value = _num(row.get("F"))
+    # F is infinite or undefined when the error term has no variance: then no p either
+    p_unc = None if f_value is None else _num(row.get("p_unc"))
+    p_gg = None if f_value is None else _num(row.get("p_GG_corr"))
+    return {
+        N.EFFECT: _effect_name(row["Source"]),
+        "F": f_value, "df1": df1, "df2": df2, "p": p_unc,
+        "eps": eps, "p_gg": p_unc if p_gg is None else p_gg,
+        "df1_gg": None if eps is None else df1 * eps,
+        "df2_gg": None if eps is None else df2 * eps,
+        "np2": _num(row.get("np2")), "ng2": _num(ng2_row.get("ng2")),
+        "mauchly_W": _num(row.get("W_spher")), "mauchly_p": _num(row.get("p_spher")),
+        "sphericity": None if pd.isna(row.get("sphericity")) else bool(row.get("sphericity")),
+    }
 
 
 NO_PAIRS = "fewer than 2 participants with both values"
