@@ -116,6 +116,9 @@ def participant_seed(study_seed: int, participant: str) -> int:
 def draw_participant(seed: int, expert: bool = False) -> ParticipantParams:
     """Draw one participant's parameters.
 
+    Long on purpose: one line per parameter, drawn from one generator in a fixed order, so that
+    splitting it would only hide that order, which must not change (earlier draws stay put).
+
     Parameters
     ----------
     seed : int
