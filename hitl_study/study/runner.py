@@ -30,7 +30,8 @@ from hitl_study.study.participant_id import check_participant_id
 from hitl_study.study.protocol import LoadedProtocol, Protocol
 from hitl_study.study.provenance import session_provenance
 from hitl_study.study.store import SessionRow, Store
-from hitl_study.types import EventKind, SessionStatus, TrialOutcome
+from hitl_study.study.trial_loop import TrialLoop
+from hitl_study.types import EventKind, SessionStatus
 
 ProgressFn = Callable[[str], None]
 
@@ -168,18 +169,6 @@ def _new_session(store: Store, loaded: LoadedProtocol, participant: str, synthet
                                   assign=assign)
 
 
-class _Clock:
-    """Trial time in control ticks; paused ticks do not count."""
-
-    def __init__(self, hz: float) -> None:
-        self.hz = hz
-        self.ticks = 0
-
-    @property
-    def t(self) -> float:
-        return self.ticks / self.hz
-
-
 def run_trial(
     store: Store,
     session: SessionRow,
@@ -194,84 +183,17 @@ def run_trial(
     """Run one trial to success, failure, timeout or abort and commit it."""
     trial_id, attempt = store.start_trial(session.id, block_id, trial, seed)
     apparatus.start_trial(trial, seed)
-    clock = _Clock(protocol.control_hz)
-    max_ticks = int(round(protocol.trial_timeout_s * protocol.control_hz))
-    counts = {"required": 0, "requested": 0}
-    switches = 0
-    paused = False
-    outcome: TrialOutcome | None = None
-    rows: list[np.ndarray] = []
-
-    def event(kind: str, **data: object) -> None:
-        store.add_event(session.id, kind, block_id=block_id, trial_id=trial_id, t_s=clock.t, data=data)
-
-    def reset(kind: str, reason: str) -> None:
-        counts[kind] += 1
-        event(EventKind.RESET_REQUIRED if kind == "required" else EventKind.RESET_REQUESTED, reason=reason)
-        apparatus.reset_trial(kind)
-
-    while outcome is None:
-        for command in experimenter.poll():
-            event(EventKind.COMMAND, command=command.value)
-            if command is Command.ABORT:
-                raise SessionAbortedError(f"aborted during block {plan.position}, trial {trial}")
-            if command is Command.PAUSE and not paused:
-                paused = True
-                event(EventKind.PAUSE)
-            elif command is Command.RESUME and paused:
-                paused = False
-                event(EventKind.RESUME)
-            elif command is Command.SUCCESS:
-                outcome = TrialOutcome.SUCCESS
-            elif command is Command.FAILURE:
-                outcome = TrialOutcome.FAILURE
-            elif command is Command.RESET_REQUIRED:
-                reset("required", "experimenter")
-            elif command is Command.RESET_REQUESTED:
-                reset("requested", "participant asked")
-        if outcome is not None:
+    loop = TrialLoop(store, session, block_id, trial_id, protocol, apparatus)
+    while loop.outcome is None:
+        if loop.obey(experimenter.poll()):
+            raise SessionAbortedError(f"aborted during block {plan.position}, trial {trial}")
+        if loop.outcome is not None:
             break
-        if paused:
+        if loop.paused:
             time.sleep(min(0.05, 1.0 / protocol.control_hz))
             continue
-        report = apparatus.tick()
-        clock.ticks += 1
-        if report.state is not None:
-            rows.append(np.concatenate([[clock.t], np.asarray(report.state, dtype=float)]))
-        while report.mode_switches > switches:
-            switches += 1
-            event(EventKind.MODE_SWITCH, count=switches)
-        for kind, data in report.events:
-            event(kind, **data)
-        if report.success:
-            outcome = TrialOutcome.SUCCESS
-        elif report.failure:
-            outcome = TrialOutcome.FAILURE
-        elif report.required_reset:
-            reset("required", report.required_reset)
-        elif report.requested_reset:
-            reset("requested", "participant asked")
-        if outcome is None and clock.ticks >= max_ticks:
-            outcome = TrialOutcome.TIMEOUT
-            event(EventKind.TIMEOUT)
-    time_s = protocol.trial_timeout_s if outcome == TrialOutcome.TIMEOUT else clock.t
-    trajectory = None
-    if rows:
-        name = f"{session.participant}/b{plan.position:02d}_t{trial:02d}_a{attempt}"
-        (store.trajectory_dir / session.participant).mkdir(parents=True, exist_ok=True)
-        trajectory = store.write_trajectory(
-            name, ["t_s", *apparatus.state_columns()], np.vstack(rows)
-        )
-    store.finish_trial(
-        trial_id,
-        outcome=outcome,
-        completion_time_s=time_s,
-        resets_required=counts["required"],
-        resets_requested=counts["requested"],
-        mode_switches=switches,
-        trajectory=trajectory,
-    )
-    return TrialResult(trial, outcome, time_s, counts["required"], counts["requested"], switches)
+        loop.tick()
+    return loop.finish(plan.position, trial, attempt)
 
 
 def _familiarization_over(experimenter: Experimenter) -> bool:
@@ -335,61 +257,101 @@ def run_session(
     SessionSummary
         ``status`` is ``completed`` or ``interrupted``.
     """
-    protocol = loaded.protocol
     experimenter = experimenter or NoExperimenter()
     say = progress or (lambda _line: None)
     session, resumed = register(store, loaded, participant, resume=resume, synthetic=synthetic)
-    trials_run = 0
+    run = _SessionRun(loaded, store, session, apparatus, respondent, experimenter,
+                      skip_familiarization, say)
     try:
-        for plan in plan_blocks(protocol, session.method_order):
-            method, task = protocol.method(plan.method), protocol.task(plan.task)
-            block_id = store.start_block(session.id, plan.position, plan.method, plan.task)
-            done = store.completed_trials(block_id)
-            apparatus.begin_block(method, task)
-            if plan.familiarize and not store.has_event(
-                session.id, EventKind.FAMILIARIZATION, "method", plan.method
-            ):
-                seconds = 0.0
-                if protocol.familiarization_s > 0 and not skip_familiarization:
-                    say(f"familiarization with {plan.method} ({protocol.familiarization_s:g} s)")
-                    seconds = apparatus.familiarize(
-                        protocol.familiarization_s, lambda: _familiarization_over(experimenter)
-                    )
-                store.add_event(session.id, EventKind.FAMILIARIZATION, block_id=block_id,
-                                data={"method": plan.method, "seconds": seconds})
-            for trial in range(1, protocol.trials_per_block + 1):
-                if trial in done:
-                    continue
-                seed = protocol.trial_seed(plan.task, trial)
-                result = run_trial(store, session, block_id, plan, trial, seed, protocol,
-                                   apparatus, experimenter)
-                trials_run += 1
-                say(f"block {plan.position} {plan.method} x {plan.task} trial {trial}: "
-                    f"{result.outcome} in {result.completion_time_s:.1f} s")
-            apparatus.end_block()
-            experience = BlockExperience(plan.method, plan.task,
-                                         tuple(_block_results(store, block_id)),
-                                         protocol.trial_timeout_s)
-            for ref in protocol.forms.after_block:
-                give_form(store, session, plan.method, plan.task, ref, respondent, experience,
-                          base_dir=loaded.path.parent)
-            if plan.last_of_method:
-                method_trials = tuple(_method_results(store, session.id, plan.method))
-                whole = BlockExperience(plan.method, C.ALL_TASKS, method_trials,
-                                        protocol.trial_timeout_s)
-                for ref in protocol.forms.after_method:
-                    give_form(store, session, plan.method, C.ALL_TASKS, ref, respondent, whole,
-                              base_dir=loaded.path.parent)
-            store.complete_block(block_id)
+        for plan in plan_blocks(loaded.protocol, session.method_order):
+            run.block(plan)
     except (SessionAbortedError, FormInterruptedError) as exc:
         store.set_session_status(session.id, SessionStatus.INTERRUPTED, note=str(exc))
         say(f"session interrupted: {exc}")
-        return SessionSummary(participant, SessionStatus.INTERRUPTED, resumed, trials_run,
+        return SessionSummary(participant, SessionStatus.INTERRUPTED, resumed, run.trials_run,
                               session.method_order)
     except BaseException:
         store.set_session_status(session.id, SessionStatus.INTERRUPTED,
                                  note="stopped by an error or Ctrl-C")
         raise
     store.set_session_status(session.id, SessionStatus.COMPLETED)
-    return SessionSummary(participant, SessionStatus.COMPLETED, resumed, trials_run,
+    return SessionSummary(participant, SessionStatus.COMPLETED, resumed, run.trials_run,
                           session.method_order)
+
+
+class _SessionRun:
+    """The blocks of one run of a session, each committed as it goes.
+
+    ``trials_run`` counts the trials this run has finished, so that an interrupted run can say so.
+    """
+
+    def __init__(self, loaded: LoadedProtocol, store: Store, session: SessionRow,
+                 apparatus: Apparatus, respondent: Respondent, experimenter: Experimenter,
+                 skip_familiarization: bool, say: ProgressFn) -> None:
+        self.loaded = loaded
+        self.protocol = loaded.protocol
+        self.store = store
+        self.session = session
+        self.apparatus = apparatus
+        self.respondent = respondent
+        self.experimenter = experimenter
+        self.skip_familiarization = skip_familiarization
+        self.say = say
+        self.trials_run = 0
+
+    def block(self, plan: BlockPlan) -> None:
+        """Run a block: familiarization when due, its unfinished trials, its forms; complete it."""
+        store, session = self.store, self.session
+        method, task = self.protocol.method(plan.method), self.protocol.task(plan.task)
+        block_id = store.start_block(session.id, plan.position, plan.method, plan.task)
+        done = store.completed_trials(block_id)
+        self.apparatus.begin_block(method, task)
+        if plan.familiarize and not store.has_event(
+            session.id, EventKind.FAMILIARIZATION, "method", plan.method
+        ):
+            self._familiarize(plan, block_id)
+        for trial in range(1, self.protocol.trials_per_block + 1):
+            if trial in done:
+                continue
+            self._trial(plan, block_id, trial)
+        self.apparatus.end_block()
+        self._forms(plan, block_id)
+        store.complete_block(block_id)
+
+    def _familiarize(self, plan: BlockPlan, block_id: int) -> None:
+        """Free practice with the block's method (unless none or skipped), logged either way."""
+        protocol = self.protocol
+        seconds = 0.0
+        if protocol.familiarization_s > 0 and not self.skip_familiarization:
+            self.say(f"familiarization with {plan.method} ({protocol.familiarization_s:g} s)")
+            seconds = self.apparatus.familiarize(
+                protocol.familiarization_s, lambda: _familiarization_over(self.experimenter)
+            )
+        self.store.add_event(self.session.id, EventKind.FAMILIARIZATION, block_id=block_id,
+                             data={"method": plan.method, "seconds": seconds})
+
+    def _trial(self, plan: BlockPlan, block_id: int, trial: int) -> None:
+        """Run one trial of the block (see :func:`run_trial`) and report its result."""
+        seed = self.protocol.trial_seed(plan.task, trial)
+        result = run_trial(self.store, self.session, block_id, plan, trial, seed, self.protocol,
+                           self.apparatus, self.experimenter)
+        self.trials_run += 1
+        self.say(f"block {plan.position} {plan.method} x {plan.task} trial {trial}: "
+                 f"{result.outcome} in {result.completion_time_s:.1f} s")
+
+    def _forms(self, plan: BlockPlan, block_id: int) -> None:
+        """The after-block forms; after a method's last block, the after-method forms too."""
+        store, session, protocol = self.store, self.session, self.protocol
+        experience = BlockExperience(plan.method, plan.task,
+                                     tuple(_block_results(store, block_id)),
+                                     protocol.trial_timeout_s)
+        for ref in protocol.forms.after_block:
+            give_form(store, session, plan.method, plan.task, ref, self.respondent, experience,
+                      base_dir=self.loaded.path.parent)
+        if plan.last_of_method:
+            method_trials = tuple(_method_results(store, session.id, plan.method))
+            whole = BlockExperience(plan.method, C.ALL_TASKS, method_trials,
+                                    protocol.trial_timeout_s)
+            for ref in protocol.forms.after_method:
+                give_form(store, session, plan.method, C.ALL_TASKS, ref, self.respondent, whole,
+                          base_dir=self.loaded.path.parent)
