@@ -74,36 +74,50 @@ def make_example_study(
         for position, m in enumerate(orders[p % len(orders)]):
             method = methods[m]
             for task in tasks:
-                for trial in range(1, n_trials + 1):
-                    success = rng.random() < _level(method, m, SUCCESS_P, 0.8)
-                    base = TASK_TIME_S.get(task, 90.0) * _level(method, m, SPEED, 0.8) * skill
-                    time_s = float(min(base * rng.lognormal(0.0, 0.15), TIMEOUT_S))
-                    time_s = TIMEOUT_S if not success else round(time_s, 2)
-                    resets = rng.poisson(_level(method, m, RESETS, 0.4))
-                    required = int(rng.binomial(resets, 0.6))
-                    ended = clock + timedelta(seconds=time_s)
-                    trials.append({**ids, C.BLOCK: position + 1, C.ORDER_POSITION: position + 1,
-                                   C.METHOD: method, C.TASK: task, C.TRIAL: trial,
-                                   C.COMPLETION_TIME_S: time_s, C.SUCCESS: int(success),
-                                   C.TIMED_OUT: int(not success), C.RESETS_REQUIRED: required,
-                                   C.RESETS_REQUESTED: int(resets - required),
-                                   C.MODE_SWITCHES: int(rng.poisson(_level(method, m, SWITCHES, 5.0))),
-                                   C.STARTED_AT: clock.isoformat(), C.ENDED_AT: ended.isoformat()})
-                    clock = ended + timedelta(seconds=30)
+                block = {**ids, C.BLOCK: position + 1, C.ORDER_POSITION: position + 1,
+                         C.METHOD: method, C.TASK: task}
+                clock = _trials(rng, block, m, skill, n_trials, clock, trials)
                 form_ids = {**ids, C.METHOD: method, C.TASK: task}
                 _tlx(rng, form_ids, method, m, skill, scores, answers)
                 shift = _level(method, m, LIKERT_SHIFT, 0.0)
-                for item in LIKERT_ITEMS:
-                    value = int(np.clip(np.rint(4.5 + shift + rng.normal(0, 1.0)), 1, 7))
-                    scores.append({**form_ids, C.FORM: "likert_teleop", C.SCALE: item, C.SCORE: value})
-                    answers.append({**form_ids, C.FORM: "likert_teleop", C.ITEM: item, C.RAW: value,
-                                    C.SCORE: value, C.RESPONSE_TIME_S: round(rng.uniform(2, 9), 2)})
+                _likert(rng, form_ids, shift, scores, answers)
             sus = float(np.clip(rng.normal(68 + 10 * shift, 8), 0, 100))
             scores.append({**ids, C.METHOD: method, C.TASK: C.ALL_TASKS, C.FORM: "sus",
                            C.SCALE: C.SUS_SCORE, C.SCORE: round(sus / 2.5) * 2.5})
     return {"trials": pd.DataFrame(trials, columns=list(C.TRIAL_COLUMNS)),
             "scores": pd.DataFrame(scores, columns=list(C.SCORE_COLUMNS)),
             "answers": pd.DataFrame(answers, columns=list(C.ANSWER_COLUMNS))}
+
+
+def _trials(rng, block: dict, m: int, skill: float, n_trials: int, clock: datetime,
+            trials: list) -> datetime:
+    """Append one block's trial rows (``block``: ids, method, task); returns the clock after."""
+    method, task = block[C.METHOD], block[C.TASK]
+    for trial in range(1, n_trials + 1):
+        success = rng.random() < _level(method, m, SUCCESS_P, 0.8)
+        base = TASK_TIME_S.get(task, 90.0) * _level(method, m, SPEED, 0.8) * skill
+        time_s = float(min(base * rng.lognormal(0.0, 0.15), TIMEOUT_S))
+        time_s = TIMEOUT_S if not success else round(time_s, 2)
+        resets = rng.poisson(_level(method, m, RESETS, 0.4))
+        required = int(rng.binomial(resets, 0.6))
+        ended = clock + timedelta(seconds=time_s)
+        trials.append({**block, C.TRIAL: trial,
+                       C.COMPLETION_TIME_S: time_s, C.SUCCESS: int(success),
+                       C.TIMED_OUT: int(not success), C.RESETS_REQUIRED: required,
+                       C.RESETS_REQUESTED: int(resets - required),
+                       C.MODE_SWITCHES: int(rng.poisson(_level(method, m, SWITCHES, 5.0))),
+                       C.STARTED_AT: clock.isoformat(), C.ENDED_AT: ended.isoformat()})
+        clock = ended + timedelta(seconds=30)
+    return clock
+
+
+def _likert(rng, ids: dict, shift: float, scores: list, answers: list) -> None:
+    """The Likert items (1-7) of one method x task, shifted by the method's ``shift``."""
+    for item in LIKERT_ITEMS:
+        value = int(np.clip(np.rint(4.5 + shift + rng.normal(0, 1.0)), 1, 7))
+        scores.append({**ids, C.FORM: "likert_teleop", C.SCALE: item, C.SCORE: value})
+        answers.append({**ids, C.FORM: "likert_teleop", C.ITEM: item, C.RAW: value,
+                        C.SCORE: value, C.RESPONSE_TIME_S: round(rng.uniform(2, 9), 2)})
 
 
 def _tlx(rng, ids: dict, method: str, m: int, skill: float, scores: list, answers: list) -> None:
