@@ -9,6 +9,7 @@ running the same command again after a crash finishes the study without redoing 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -159,17 +160,24 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
                 results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, queue)
                 drain()
         else:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futures = {pool.submit(simulate_participant, str(protocol_path), str(data_dir),
-                                       pid, seed, queue): pid for pid in ids}
-                pending = set(futures)
-                while pending:
-                    done = {f for f in pending if f.done()}
-                    for future in done:
-                        results[futures[future]] = future.result()
-                    pending -= done
-                    drain()
-                    time.sleep(0.2)
+            _simulate_in_pool(protocol_path, data_dir, ids, seed, jobs, queue, drain, results)
         drain()
         progress.update(bar, completed=total)
     return [results[pid] for pid in ids]
+
+
+def _simulate_in_pool(protocol_path: str | Path, data_dir: str | Path, ids: list[str], seed: int,
+                      jobs: int, queue: Any, drain: Callable[[], None],
+                      results: dict[str, SimulatedSession]) -> None:
+    """Run the sessions in ``jobs`` worker processes into ``results``, draining the queue."""
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = {pool.submit(simulate_participant, str(protocol_path), str(data_dir),
+                               pid, seed, queue): pid for pid in ids}
+        pending = set(futures)
+        while pending:
+            done = {f for f in pending if f.done()}
+            for future in done:
+                results[futures[future]] = future.result()
+            pending -= done
+            drain()
+            time.sleep(0.2)
