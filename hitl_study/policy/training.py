@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import datetime as _dt
 import json
 import math
 import time
@@ -25,15 +24,14 @@ from diffusers.optimization import get_cosine_schedule_with_warmup
 from diffusers.training_utils import EMAModel
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from hitl_study import __version__
 from hitl_study.errors import UserInputError
 from hitl_study.policy import keys as K
-from hitl_study.policy import rotations
-from hitl_study.policy.checkpoint import load_checkpoint, save_checkpoint
+from hitl_study.policy import rotations, training_run
 from hitl_study.policy.configuration import PolicyConfig
-from hitl_study.policy.dataset import load_demonstrations
+from hitl_study.policy.dataset import Demonstrations, load_demonstrations
 from hitl_study.policy.modeling import DiffusionPolicy
 from hitl_study.policy.observations import build_training_set, resolve_euler_reference, resolve_task_objects
+from hitl_study.policy.training_run import TrainingRun
 
 
 @dataclass(frozen=True)
@@ -93,8 +91,6 @@ def rotate_sample(points: torch.Tensor, state: torch.Tensor, action: torch.Tenso
     return points, state, rotations.matrix_to_rotation_6d(label)
 
 
-
-
 def _fit_normalizers(policy: DiffusionPolicy, data: dict, generator: torch.Generator) -> None:
     state, action = data[K.OBS_STATE], data[K.ACTION]
     config = policy.config
@@ -107,15 +103,6 @@ def _fit_normalizers(policy: DiffusionPolicy, data: dict, generator: torch.Gener
         state, action = torch.cat((state, s_aug)), torch.cat((action, a_aug))
     policy.state_normalizer.fit(state)
     policy.action_normalizer.fit(action)
-
-
-def _ema_state_dict(policy: DiffusionPolicy, ema: EMAModel) -> dict:
-    params = list(policy.parameters())
-    ema.store(params)
-    ema.copy_to(params)
-    weights = {k: v.detach().clone() for k, v in policy.state_dict().items()}
-    ema.restore(params)
-    return weights
 
 
 def _write_loss_curve(history: list[list[float]], csv_path: Path, png_path: Path, title: str) -> None:
@@ -163,15 +150,158 @@ def _comparable(config_dict: dict) -> dict:
     return out
 
 
-def _check_resumable(previous: dict, path: Path) -> None:
-    """Refuse, as one line, a checkpoint that lacks what ``--resume`` reads."""
-    provenance = previous.get("provenance")
-    needed = ("seed", "episodes", "demos_sha256", "train_time_s")
-    if not isinstance(provenance, dict) or any(k not in provenance for k in needed) \
-            or not isinstance(previous.get("training_state"), dict) \
-            or not isinstance(previous.get("loss_history"), list):
-        raise UserInputError("checkpoint lacks its training state or provenance: cannot resume it",
-                             path=path)
+def _with_planned_steps(config: PolicyConfig, frames: int, steps: int | None, epochs: int | None,
+                        previous: dict | None) -> tuple[PolicyConfig, int]:
+    """``config`` with ``training.steps`` set to the run's total steps, and the batch size.
+
+    Parameters
+    ----------
+    config : PolicyConfig
+    frames : int
+        Training frames.
+    steps, epochs : int, optional
+        As given to :func:`train`; neither: the resumed run's plan, else ``config.training.steps``.
+    previous : dict, optional
+        The checkpoint being resumed.
+
+    Returns
+    -------
+    config : PolicyConfig
+    batch : int
+        ``training.batch_size``, or all frames where there are fewer.
+    """
+    tc = config.training
+    batch = min(tc.batch_size, frames)
+    if epochs is not None:
+        steps = epochs * math.ceil(frames / batch)
+    if steps is None and previous is not None:
+        steps = previous["config"]["training"]["steps"]  # the interrupted run's plan
+    total = int(steps if steps is not None else tc.steps)
+    if total <= 0:
+        raise UserInputError(f"steps must be positive (got {total})", key="steps")
+    return dataclasses.replace(config, training=dataclasses.replace(tc, steps=total)), batch
+
+
+def _training_data(config: PolicyConfig, demos: Demonstrations, episodes: list[int] | None,
+                   seed: int, show_progress: bool) -> dict[str, torch.Tensor]:
+    """Point clouds, states and action labels of the training frames, as tensors.
+
+    Seeds torch's global generator first: the model's initialisation draws from it.
+    """
+    torch.manual_seed(seed)
+    data_np = build_training_set(config, demos, episodes=episodes, show_progress=show_progress)
+    return {k: torch.from_numpy(data_np[k]) for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION)}
+
+
+def _new_run(config: PolicyConfig, demos: Demonstrations, demos_path: str | Path, out_path: Path,
+             episodes: list[int] | None, seed: int, device: str, data: dict[str, torch.Tensor],
+             batch: int) -> TrainingRun:
+    """A fresh model (normalisers fitted), its AdamW optimiser, cosine schedule and EMA, on ``device``.
+
+    The batch/noise generator is seeded with ``seed`` and draws the normalisers' augmentation first.
+    """
+    tc = config.training
+    generator = torch.Generator().manual_seed(seed)
+    policy = DiffusionPolicy(config)
+    _fit_normalizers(policy, data, generator)
+    policy.to(device)
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=tc.lr, betas=tc.betas, weight_decay=tc.weight_decay,
+                                  fused=True)  # one kernel per step: the per-parameter loop dominates on CPU
+    scheduler = get_cosine_schedule_with_warmup(optimizer, tc.warmup_steps, tc.steps)
+    ema = EMAModel(policy.parameters(), decay=tc.ema_max_decay, min_decay=0.0, update_after_step=0,
+                   use_ema_warmup=True, inv_gamma=1.0, power=tc.ema_power, foreach=True)
+    return TrainingRun(config=config, demos=demos, demos_path=demos_path, out_path=out_path,
+                       episodes=episodes, seed=seed, device=device, data=data, batch=batch, policy=policy,
+                       optimizer=optimizer, scheduler=scheduler, ema=ema, generator=generator,
+                       demos_hash=demos.content_hash())
+
+
+def _set_up_run(config: PolicyConfig, demos_path: str | Path, out_path: str | Path, *, steps: int | None,
+                epochs: int | None, seed: int | None, resume: bool, episodes: list[int] | None,
+                show_progress: bool, device: str) -> TrainingRun:
+    """Everything :func:`train` optimises, checked and, with ``resume``, restored (arguments as there)."""
+    seed = config.seed if seed is None else int(seed)
+    out_path = Path(out_path)
+    demos = load_demonstrations(demos_path)
+    config = resolve_task_objects(config, demos)
+    _check_camera(config, demos)
+    previous = training_run.load_resumable(out_path) if resume else None
+    if previous is not None:
+        seed = previous["provenance"]["seed"]
+        episodes = previous["provenance"]["episodes"]
+    config = resolve_euler_reference(config, demos, episodes)  # before the labels are computed
+    if previous is not None and _comparable(previous["config"]) != _comparable(config.to_dict()):
+        raise UserInputError("the checkpoint was trained with a different config", path=out_path)
+    data = _training_data(config, demos, episodes, seed, show_progress)
+    config, batch = _with_planned_steps(config, len(data[K.ACTION]), steps, epochs, previous)
+    run = _new_run(config, demos, demos_path, out_path, episodes, seed, device, data, batch)
+    if previous is not None:
+        training_run.restore(run, previous)
+    run.ema.to(device)
+    return run
+
+
+def _budget_spent(run: TrainingRun, step: int, time_budget_s: float | None) -> bool:
+    """Whether step ``step`` would overrun ``time_budget_s`` (the run's first step is always run)."""
+    if time_budget_s is None or step <= run.start:
+        return False
+    per_step = (time.perf_counter() - run.began) / (step - run.start)
+    return time.perf_counter() - run.began + per_step > time_budget_s
+
+
+def _optimiser_step(run: TrainingRun, step: int) -> float:
+    """One optimiser step on a random (rotated, for HITL-HGD) batch; appends to the history, returns the loss."""
+    config, device = run.config, run.device
+    idx = torch.randint(0, run.frames, (run.batch,), generator=run.generator)
+    points, state, action = (run.data[k][idx] for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION))
+    if config.augments_rotation:
+        q = random_rotations(run.batch, config.rotation_augmentation_deg, run.generator)
+        points, state, action = rotate_sample(points, state, action, q,
+                                              len(getattr(config, "task_objects", ())))
+    loss = run.policy.compute_loss(points.to(device), state.to(device), action.to(device), run.generator)
+    run.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    run.optimizer.step()
+    run.scheduler.step()
+    run.ema.step(run.policy.parameters())
+    run.history.append([step + 1, float(loss.detach()), run.scheduler.get_last_lr()[0]])
+    return run.history[-1][1]
+
+
+def _optimise(run: TrainingRun, stop_at: int | None, time_budget_s: float | None, show_progress: bool) -> int:
+    """Run the optimiser steps with a progress bar, checkpointing every ``checkpoint_every``.
+
+    Returns the step reached; the caller writes its final checkpoint.
+    """
+    config, total = run.config, run.config.training.steps
+    columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("loss {task.fields[loss]:.4f}"), TimeRemainingColumn())
+    run.policy.train()
+    end = total if stop_at is None else max(run.start, min(total, int(stop_at)))
+    reached = run.start
+    with Progress(*columns, disable=not show_progress) as progress:
+        job = progress.add_task(f"train {config.method}:{config.preset}", total=total, completed=run.start,
+                                loss=float("nan"))
+        for step in range(run.start, end):
+            if _budget_spent(run, step, time_budget_s):
+                break  # the next step would overrun the budget (at least one step is always run)
+            progress.update(job, advance=1, loss=_optimiser_step(run, step))
+            reached = step + 1
+            if reached % config.training.checkpoint_every == 0 and reached < end:
+                training_run.save(run, reached)
+    return reached
+
+
+def _finish(run: TrainingRun, reached: int) -> TrainResult:
+    """Write the final checkpoint and the loss curve; what the run produced."""
+    training_run.save(run, reached)
+    csv_path, png_path = loss_paths(run.out_path)
+    config = run.config
+    _write_loss_curve(run.history, csv_path, png_path, f"{config.method}:{config.preset} ({run.frames} frames)")
+    tail = [h[1] for h in run.history[-50:]] or [float("nan")]
+    return TrainResult(checkpoint=run.out_path, loss_csv=csv_path, loss_png=png_path, steps=reached,
+                       start_step=run.start, final_loss=float(np.mean(tail)),
+                       train_time_s=run.wall_time_s(), frames=run.frames)
 
 
 def train(
@@ -226,129 +356,7 @@ def train(
     """
     if steps is not None and epochs is not None:
         raise UserInputError("give steps or epochs, not both")
-    seed = config.seed if seed is None else int(seed)
-    out_path = Path(out_path)
-    demos = load_demonstrations(demos_path)
-    config = resolve_task_objects(config, demos)
-    _check_camera(config, demos)
-    previous = None
-    if resume:
-        if not out_path.exists():
-            raise UserInputError("nothing to resume: no checkpoint here yet", path=out_path)
-        previous = load_checkpoint(out_path)
-        _check_resumable(previous, out_path)
-        seed = previous["provenance"]["seed"]
-        episodes = previous["provenance"]["episodes"]
-    config = resolve_euler_reference(config, demos, episodes)  # before the labels are computed
-    if previous is not None and _comparable(previous["config"]) != _comparable(config.to_dict()):
-        raise UserInputError("the checkpoint was trained with a different config", path=out_path)
-    torch.manual_seed(seed)
-    data_np = build_training_set(config, demos, episodes=episodes, show_progress=show_progress)
-    data = {k: torch.from_numpy(data_np[k]) for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION)}
-    frames = len(data[K.ACTION])
-    tc = config.training
-    batch = min(tc.batch_size, frames)
-    if epochs is not None:
-        steps = epochs * math.ceil(frames / batch)
-    if steps is None and previous is not None:
-        steps = previous["config"]["training"]["steps"]  # the interrupted run's plan
-    total = int(steps if steps is not None else tc.steps)
-    if total <= 0:
-        raise UserInputError(f"steps must be positive (got {total})", key="steps")
-    config = dataclasses.replace(config, training=dataclasses.replace(tc, steps=total))
-
-    generator = torch.Generator().manual_seed(seed)
-    policy = DiffusionPolicy(config)
-    _fit_normalizers(policy, data, generator)
-    policy.to(device)
-    optimizer = torch.optim.AdamW(policy.parameters(), lr=tc.lr, betas=tc.betas, weight_decay=tc.weight_decay,
-                                  fused=True)  # one kernel per step: the per-parameter loop dominates on CPU
-    scheduler = get_cosine_schedule_with_warmup(optimizer, tc.warmup_steps, total)
-    ema = EMAModel(policy.parameters(), decay=tc.ema_max_decay, min_decay=0.0, update_after_step=0,
-                   use_ema_warmup=True, inv_gamma=1.0, power=tc.ema_power, foreach=True)
-    history: list[list[float]] = []
-    start, time_before = 0, 0.0
-    demos_hash = demos.content_hash()
-    if previous is not None:
-        if previous["provenance"]["demos_sha256"] != demos_hash:
-            raise UserInputError("the demonstrations changed since this checkpoint was trained", path=demos_path)
-        state = previous["training_state"]
-        policy.load_state_dict(state["model"])
-        optimizer.load_state_dict(state["optimizer"])
-        scheduler.load_state_dict(state["lr_scheduler"])
-        ema.load_state_dict(state["ema"])
-        generator.set_state(state["generator"])
-        start = int(state["step"])
-        if total < start:
-            raise UserInputError(f"the checkpoint already has {start} steps; ask for more (got {total})",
-                                 key="steps")
-        history = [list(h) for h in previous["loss_history"]]
-        time_before = float(previous["provenance"]["train_time_s"])
-    ema.to(device)
-
-    csv_path, png_path = loss_paths(out_path)
-    began = time.perf_counter()
-
-    def checkpoint(step: int) -> None:
-        provenance = {
-            "demos_path": str(Path(demos_path).resolve()), "demos_sha256": demos_hash,
-            "demos_provenance": demos.attrs.get(K.ATTR_PROVENANCE, {}), "episodes": episodes,
-            "frames": frames, "seed": seed, "steps": step, "package_version": __version__,
-            "torch_version": str(torch.__version__), "numpy_version": str(np.__version__),
-            "diffusers_version": _diffusers_version(), "device": device,
-            "train_time_s": time_before + time.perf_counter() - began,
-            "created_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        }
-        cpu = lambda sd: {k: v.detach().cpu().clone() for k, v in sd.items()}  # noqa: E731
-        save_checkpoint(out_path, {
-            "config": config.to_dict(),
-            "model": cpu(_ema_state_dict(policy, ema)),
-            "training_state": {"model": cpu(policy.state_dict()), "optimizer": optimizer.state_dict(),
-                               "lr_scheduler": scheduler.state_dict(), "ema": ema.state_dict(),
-                               "generator": generator.get_state(), "step": step},
-            "loss_history": history,
-            "provenance": provenance,
-        })
-
-    n_objects = len(getattr(config, "task_objects", ()))
-    columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("loss {task.fields[loss]:.4f}"), TimeRemainingColumn())
-    policy.train()
-    end = total if stop_at is None else max(start, min(total, int(stop_at)))
-    reached = start
-    with Progress(*columns, disable=not show_progress) as progress:
-        job = progress.add_task(f"train {config.method}:{config.preset}", total=total, completed=start,
-                                loss=float("nan"))
-        for step in range(start, end):
-            if time_budget_s is not None and step > start:
-                per_step = (time.perf_counter() - began) / (step - start)
-                if time.perf_counter() - began + per_step > time_budget_s:
-                    break  # the next step would overrun the budget (at least one step is always run)
-            idx = torch.randint(0, frames, (batch,), generator=generator)
-            points, state, action = (data[k][idx] for k in (K.OBS_POINT_CLOUD, K.OBS_STATE, K.ACTION))
-            if config.augments_rotation:
-                q = random_rotations(batch, config.rotation_augmentation_deg, generator)
-                points, state, action = rotate_sample(points, state, action, q, n_objects)
-            loss = policy.compute_loss(points.to(device), state.to(device), action.to(device), generator)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            scheduler.step()
-            ema.step(policy.parameters())
-            history.append([step + 1, float(loss.detach()), scheduler.get_last_lr()[0]])
-            progress.update(job, advance=1, loss=history[-1][1])
-            reached = step + 1
-            if reached % tc.checkpoint_every == 0 and reached < end:
-                checkpoint(reached)
-    checkpoint(reached)
-    _write_loss_curve(history, csv_path, png_path, f"{config.method}:{config.preset} ({frames} frames)")
-    tail = [h[1] for h in history[-50:]] or [float("nan")]
-    return TrainResult(checkpoint=out_path, loss_csv=csv_path, loss_png=png_path, steps=reached,
-                       start_step=start, final_loss=float(np.mean(tail)),
-                       train_time_s=time_before + time.perf_counter() - began, frames=frames)
-
-
-def _diffusers_version() -> str:
-    import diffusers
-
-    return diffusers.__version__
+    run = _set_up_run(config, demos_path, out_path, steps=steps, epochs=epochs, seed=seed, resume=resume,
+                      episodes=episodes, show_progress=show_progress, device=device)
+    run.began = time.perf_counter()
+    return _finish(run, _optimise(run, stop_at, time_budget_s, show_progress))
