@@ -39,12 +39,12 @@ from hitl_study.control.scene_observation import (
 )
 from hitl_study.devices.base import InputDevice
 from hitl_study.errors import UserInputError
-from hitl_study.operators.demonstrator import DEMONSTRATOR_CONTROLLER, record_episode
+from hitl_study.operators.demonstrator import DEMONSTRATOR_CONTROLLER, DemoStep, record_episode
 from hitl_study.policy.dataset import DemonstrationEpisode, write_demonstrations
 from hitl_study.policy.keys import ROBOT_PROMPT
 from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
 from hitl_study.sim.scene import TaskScene
-from hitl_study.types import DeviceState
+from hitl_study.types import DeviceState, RobotState, TwistCommand
 
 SOURCES = ("simulated", "gamepad")
 DEFAULT_FRAMES = {"hitl_d": 256, "hitl_hgd": 1024}
@@ -182,6 +182,12 @@ def check_replay(first: np.ndarray, replay: np.ndarray, seed: int) -> None:
 
 
 # ----------------------------------------------------------------------------- gamepad
+def _device_step(t_s: float, state: RobotState, cmd: TwistCommand, device: DeviceState) -> DemoStep:
+    """The :class:`~hitl_study.operators.demonstrator.DemoStep` of a driven tick, before ``cmd`` is applied."""
+    return DemoStep(t_s, state.ee_position, state.ee_quaternion, state.gripper_opening, np.asarray(cmd.linear),
+                    np.asarray(cmd.angular), float(cmd.gripper), dict(device.axes))
+
+
 def drive_with_device(scene: TaskScene, seed: int, readings: Iterator[DeviceState] | InputDevice,
                       timeout_s: float = 120.0, realtime: bool = False,
                       on_step: Callable | None = None) -> tuple[list[DeviceState], bool, list[np.ndarray]]:
@@ -210,8 +216,6 @@ def drive_with_device(scene: TaskScene, seed: int, readings: Iterator[DeviceStat
     positions : list of ndarray
         End-effector position before each tick.
     """
-    from hitl_study.operators.demonstrator import DemoStep
-
     controller = make_controller(DEMONSTRATOR_CONTROLLER)
     scene.reset(seed)
     controller.reset()
@@ -223,24 +227,18 @@ def drive_with_device(scene: TaskScene, seed: int, readings: Iterator[DeviceStat
     for tick in range(int(round(timeout_s * hz))):
         if source is None:
             device = readings.read()
-        else:
-            device = next(source, None)
-            if device is None:
-                return used, False, positions
+        elif (device := next(source, None)) is None:
+            return used, False, positions  # the logged readings ran out
         state = scene.robot_state()
         cmd = controller.step(device, state)
         used.append(device)
         positions.append(np.asarray(state.ee_position, dtype=float))
         if on_step is not None:
-            on_step(scene, DemoStep(tick / hz, state.ee_position, state.ee_quaternion,
-                                    state.gripper_opening, np.asarray(cmd.linear),
-                                    np.asarray(cmd.angular), float(cmd.gripper), dict(device.axes)))
+            on_step(scene, _device_step(tick / hz, state, cmd, device))
         scene.step(cmd)
         status = scene.status()
-        if status.success:
-            return used, True, positions
-        if status.required_reset:
-            return used, False, positions
+        if status.success or status.required_reset:
+            return used, bool(status.success), positions
         if realtime:
             time.sleep(max(0.0, start + (tick + 1) / hz - time.perf_counter()))
     return used, False, positions
