@@ -290,6 +290,157 @@ def _gamepad_episode(scene: TaskScene, seed: int, frames: int, timeout_s: float,
                                               len(readings) / scene.world.control_hz), ""
 
 
+@dataclass
+class _Plan:
+    """The arguments of :func:`record_demonstrations` (see there), checked when made.
+
+    ``out`` becomes a Path and ``max_attempts`` its default where not given.
+    """
+
+    task: str
+    out: str | Path
+    episodes: int
+    seed: int
+    frames: int
+    source: str
+    max_attempts: int | None
+    timeout_s: float
+    camera: CameraConfig
+    realtime: bool
+    keep_failed: bool
+    overwrite: bool
+    layouts: list[int] | None
+    show_progress: bool
+
+    def __post_init__(self) -> None:
+        source, episodes, frames, layouts = self.source, self.episodes, self.frames, self.layouts
+        if source not in SOURCES:
+            raise UserInputError(f"--input {source!r}: expected one of {', '.join(SOURCES)}")
+        if episodes < 1 or frames < 2:
+            raise UserInputError(f"--episodes {episodes} / --frames {frames}: expected >= 1 and >= 2")
+        if layouts is not None and len(layouts) != episodes:
+            raise UserInputError(f"layouts {list(layouts)}: expected one layout per episode ({episodes})")
+        self.out = Path(self.out)
+        if self.out.exists() and not self.overwrite:
+            raise UserInputError(f"{self.out} exists; pass --overwrite to replace it")
+        self.max_attempts = self.max_attempts or ATTEMPTS_PER_EPISODE * episodes
+
+
+class _Session:
+    """One recording under way: its scene and progress bars, the episodes kept and the failures.
+
+    ``failed`` holds (ticks, seed, pass-1 episode, layout) of the simulated failures, from which
+    :meth:`fill_with_failed` takes the longest.
+    """
+
+    def __init__(self, plan: _Plan, scene: TaskScene, progress: Progress, device: InputDevice | None) -> None:
+        self.plan, self.scene, self.progress, self.device = plan, scene, progress, device
+        self.result = RecordingResult(plan.out)
+        self.kept: list[_Capture] = []
+        self.failed: list[tuple] = []
+        self.overall = progress.add_task(f"{plan.task}: episodes", total=plan.episodes)
+        self.job = progress.add_task("", total=None)
+
+    def _keep(self, data: _Capture, info: RecordedEpisode) -> None:
+        self.kept.append(data)
+        self.result.episodes.append(info)
+        self.progress.advance(self.overall)
+
+    def attempt(self, seed: int) -> None:
+        """Record seed ``seed`` (both passes where pass 1 succeeds); a failure is listed as rejected."""
+        plan, scene, progress, job = self.plan, self.scene, self.progress, self.job
+        layout = seed if plan.layouts is None else int(plan.layouts[len(self.kept)])
+        progress.update(job, total=None, completed=0, description=f"seed {seed}: pass 1")
+        if plan.source == "simulated":
+            first = record_episode(scene, layout, seed, plan.timeout_s)
+            if first.success:
+                data, info = _simulated_pass2(scene, layout, seed, first, plan.frames, plan.timeout_s, progress, job)
+            else:
+                data, info, reason = None, None, first.required_reset or "timeout"
+                self.failed.append((len(first.steps), seed, first, layout))
+        else:
+            data, info, reason = _gamepad_episode(scene, seed, plan.frames, plan.timeout_s, progress, job,
+                                                  self.device, plan.realtime)
+        if data is None:
+            self.result.rejected.append({"seed": seed, "reason": reason})
+            return
+        self._keep(data, info)
+
+    def fill_with_failed(self) -> None:
+        """Make up the missing episodes from the longest failed simulated attempts.
+
+        Their clean prefixes are kept: the orientations are still the demonstrator's up to where
+        it got stuck.
+        """
+        plan, failed = self.plan, self.failed
+        if plan.layouts is not None:  # the episodes still missing are on the layout being tried
+            failed = [f for f in failed if f[3] == int(plan.layouts[len(self.kept)])]
+        for _, s, first, lay in sorted(failed, key=lambda f: -f[0])[:plan.episodes - len(self.kept)]:
+            self._keep(*_simulated_pass2(self.scene, lay, s, first, plan.frames, plan.timeout_s, self.progress,
+                                         self.job))
+
+
+def _record_episodes(plan: _Plan, device: InputDevice | None) -> tuple[RecordingResult, list[_Capture], dict, float]:
+    """Try seeds until ``plan.episodes`` are kept (filling up with failures where asked).
+
+    The scene, and a gamepad, are closed however it ends.
+
+    Returns
+    -------
+    result : RecordingResult
+        Its ``wall_s`` not yet set.
+    kept : list of _Capture
+    attrs : dict
+        :func:`dataset_attrs` of the scene.
+    control_hz : float
+    """
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    scene = TaskScene(plan.task, seed=plan.seed, camera=plan.camera)
+    try:
+        with Progress(*columns, disable=not plan.show_progress) as progress:
+            session = _Session(plan, scene, progress, device)
+            for attempt in range(plan.max_attempts):
+                if len(session.kept) == plan.episodes:
+                    break
+                session.attempt(plan.seed + attempt)
+            if len(session.kept) < plan.episodes and plan.keep_failed:
+                session.fill_with_failed()
+        attrs = dataset_attrs(scene)
+        control_hz = float(scene.world.control_hz)
+    finally:
+        scene.close()
+        if plan.source == "gamepad" and device is not None:
+            device.stop()
+    return session.result, session.kept, attrs, control_hz
+
+
+def _write_dataset(plan: _Plan, result: RecordingResult, kept: list[_Capture], attrs: dict,
+                   control_hz: float) -> RecordingResult:
+    """Write the kept episodes with their provenance; refuse, writing nothing, when too few succeeded.
+
+    Returns ``result``.
+    """
+    if len(kept) < plan.episodes:
+        raise UserInputError(
+            f"{plan.task}: only {len(kept)} of {plan.episodes} episodes succeeded in {plan.max_attempts} seeds "
+            f"({plan.seed}..{plan.seed + plan.max_attempts - 1}); raise --episodes' cap or try another --seed")
+    layouts = plan.layouts
+    provenance = {
+        "task": plan.task, "seed": plan.seed, "source": plan.source, "frames": plan.frames,
+        "seeds": [e.seed for e in result.episodes],  # layout seeds
+        "failed_kept": [e.seed for e in result.episodes if not e.success],
+        "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
+        "ticks": [e.ticks for e in result.episodes], "rejected": result.rejected,
+        "camera": {"width": plan.camera.width, "height": plan.camera.height},
+        "control_hz": control_hz, "layouts": None if layouts is None else [int(v) for v in layouts],
+        "table_rows": "left out",
+    }
+    n_rows = max(1, max(c.max_rows for c in kept))
+    write_demonstrations(plan.out, (c.episode(n_rows) for c in kept), provenance, overwrite=plan.overwrite,
+                         **attrs)
+    return result
+
+
 def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed: int = 0,
                           frames: int = DEFAULT_FRAMES["hitl_d"], source: str = "simulated",
                           max_attempts: int | None = None, timeout_s: float = 120.0,
@@ -307,9 +458,8 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
     episodes : int
         Successful episodes wanted.
     seed : int
-        First seed; seeds ``seed, seed + 1, ...`` are tried until ``episodes`` succeed or
-        ``max_attempts`` seeds were tried. Each is the layout seed and the scripted demonstrator's
-        seed, unless ``layout`` is given.
+        First seed; ``seed, seed + 1, ...`` are tried until ``episodes`` succeed or ``max_attempts``
+        were tried, each the layout seed (unless ``layouts`` is given) and the demonstrator's seed.
     frames : int
         Stored steps per episode, evenly spaced (256 HITL-D, 1024 HGD as the thesis).
     source : {"simulated", "gamepad"}
@@ -346,80 +496,10 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
     RuntimeError
         A replay diverged from its first pass.
     """
-    if source not in SOURCES:
-        raise UserInputError(f"--input {source!r}: expected one of {', '.join(SOURCES)}")
-    if episodes < 1 or frames < 2:
-        raise UserInputError(f"--episodes {episodes} / --frames {frames}: expected >= 1 and >= 2")
-    if layouts is not None and len(layouts) != episodes:
-        raise UserInputError(f"layouts {list(layouts)}: expected one layout per episode ({episodes})")
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise UserInputError(f"{out} exists; pass --overwrite to replace it")
-    max_attempts = max_attempts or ATTEMPTS_PER_EPISODE * episodes
-    if source == "gamepad" and device is None:
-        device = open_gamepad()
+    plan = _Plan(task, out, episodes, seed, frames, source, max_attempts, timeout_s, camera, realtime, keep_failed,
+                 overwrite, layouts, show_progress)
+    device = open_gamepad() if source == "gamepad" and device is None else device
     start = time.perf_counter()
-    result = RecordingResult(out)
-    kept: list[_Capture] = []
-    failed: list[tuple] = []  # (ticks, seed, pass-1 episode, layout) of the simulated failures
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    scene = TaskScene(task, seed=seed, camera=camera)
-    try:
-        with Progress(*columns, disable=not show_progress) as progress:
-            overall = progress.add_task(f"{task}: episodes", total=episodes)
-            job = progress.add_task("", total=None)
-            for attempt in range(max_attempts):
-                if len(kept) == episodes:
-                    break
-                s = seed + attempt
-                lay = s if layouts is None else int(layouts[len(kept)])
-                progress.update(job, total=None, completed=0, description=f"seed {s}: pass 1")
-                if source == "simulated":
-                    first = record_episode(scene, lay, s, timeout_s)
-                    if first.success:
-                        data, info = _simulated_pass2(scene, lay, s, first, frames, timeout_s, progress, job)
-                    else:
-                        data, info, reason = None, None, first.required_reset or "timeout"
-                        failed.append((len(first.steps), s, first, lay))
-                else:
-                    data, info, reason = _gamepad_episode(scene, s, frames, timeout_s, progress, job,
-                                                          device, realtime)
-                if data is None:
-                    result.rejected.append({"seed": s, "reason": reason})
-                    continue
-                kept.append(data)
-                result.episodes.append(info)
-                progress.advance(overall)
-            if len(kept) < episodes and keep_failed:
-                # the longest clean prefixes of failed attempts: their orientations are still the
-                # demonstrator's up to where it got stuck
-                if layouts is not None:  # the episodes still missing are on the layout being tried
-                    failed = [f for f in failed if f[3] == int(layouts[len(kept)])]
-                for _, s, first, lay in sorted(failed, key=lambda f: -f[0])[:episodes - len(kept)]:
-                    data, info = _simulated_pass2(scene, lay, s, first, frames, timeout_s, progress, job)
-                    kept.append(data)
-                    result.episodes.append(info)
-                    progress.advance(overall)
-        attrs = dataset_attrs(scene)
-        control_hz = float(scene.world.control_hz)
-    finally:
-        scene.close()
-        if source == "gamepad" and device is not None:
-            device.stop()
-    if len(kept) < episodes:
-        raise UserInputError(
-            f"{task}: only {len(kept)} of {episodes} episodes succeeded in {max_attempts} seeds "
-            f"({seed}..{seed + max_attempts - 1}); raise --episodes' cap or try another --seed")
-    provenance = {
-        "task": task, "seed": seed, "source": source, "frames": frames,
-        "seeds": [e.seed for e in result.episodes],  # layout seeds
-        "failed_kept": [e.seed for e in result.episodes if not e.success],
-        "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
-        "ticks": [e.ticks for e in result.episodes], "rejected": result.rejected,
-        "camera": {"width": camera.width, "height": camera.height},
-        "control_hz": control_hz, "layouts": None if layouts is None else [int(v) for v in layouts], "table_rows": "left out",
-    }
-    n_rows = max(1, max(c.max_rows for c in kept))
-    write_demonstrations(out, (c.episode(n_rows) for c in kept), provenance, overwrite=overwrite, **attrs)
+    result = _write_dataset(plan, *_record_episodes(plan, device))
     result.wall_s = time.perf_counter() - start
     return result
