@@ -150,6 +150,58 @@ def train_one(method: str, task: str, out: Path, *, episodes: int, extra_layouts
     }
 
 
+def _check_choices(methods: tuple[str, ...], episodes: int) -> None:
+    """Refuse, as one line, an unknown method or fewer than one episode."""
+    unknown = [m for m in methods if m not in DEFAULT_FRAMES]
+    if unknown:
+        raise UserInputError(f"--methods {unknown}: expected {', '.join(DEFAULT_FRAMES)}")
+    if episodes < 1:
+        raise UserInputError(f"--episodes {episodes}: expected >= 1")
+
+
+def _earlier_summary(out: Path) -> tuple[Path, dict]:
+    """``<out>/summary.json`` and what earlier runs wrote to it (empty where there is none)."""
+    summary_path = out / SUMMARY_FILE
+    return summary_path, json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+
+
+def _use_torch_threads(threads: int) -> None:
+    """Train on ``threads`` torch threads."""
+    import torch  # here, not at the top: importing this module loads no torch
+
+    torch.set_num_threads(threads)
+
+
+def _train_missing(train_pair: Callable[[str, str], dict], out: Path, methods: tuple[str, ...],
+                   tasks: tuple[str, ...], force: bool, summary: dict, summary_path: Path,
+                   log: Callable[[str], None]) -> float:
+    """Train every (method, task) without a checkpoint in ``out`` (all of them with ``force``).
+
+    Each entry goes into ``summary``, which is written after each one. Returns the seconds taken.
+    """
+    start = time.perf_counter()
+    for method in methods:
+        for task in tasks:
+            name = f"{method}_{task}"
+            if (out / f"{name}.pt").is_file() and not force:
+                log(f"{name}: {out / f'{name}.pt'} exists, skipped (--force retrains)")
+                continue
+            summary[name] = train_pair(method, task)
+            write_json_atomic(summary_path, summary)
+    return time.perf_counter() - start
+
+
+def _with_total(summary: dict, summary_path: Path, methods: tuple[str, ...], tasks: tuple[str, ...],
+                seconds: float, log: Callable[[str], None]) -> dict:
+    """``summary`` with this run's ``total_s`` (and under ``total_s_by_run``), written."""
+    total = round(seconds, 1)
+    summary["total_s"] = total
+    summary.setdefault("total_s_by_run", {})[f"{','.join(methods)}:{','.join(tasks)}"] = total  # kept across runs
+    write_json_atomic(summary_path, summary)
+    log(f"train-all: {total} s in all; summary in {summary_path}")
+    return summary
+
+
 def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl_d",),
               tasks: tuple[str, ...] = STAGE1_TASKS, episodes: int = 3, extra_layouts: tuple[int, ...] = (),
               held_out: bool = True, steps: int = DEFAULT_STEPS, time_budget_s: float | None = DEFAULT_BUDGET_S,
@@ -202,32 +254,13 @@ def train_all(out: str | Path = "policies", *, methods: tuple[str, ...] = ("hitl
         (``"<methods>:<tasks>"`` -> the latest such run's seconds). Written to
         ``<out>/summary.json`` (merged with earlier runs).
     """
-    import torch
-
     out = Path(out)
-    unknown = [m for m in methods if m not in DEFAULT_FRAMES]
-    if unknown:
-        raise UserInputError(f"--methods {unknown}: expected {', '.join(DEFAULT_FRAMES)}")
-    if episodes < 1:
-        raise UserInputError(f"--episodes {episodes}: expected >= 1")
-    summary_path = out / SUMMARY_FILE
-    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
-    torch.set_num_threads(threads)
-    start = time.perf_counter()
-    for method in methods:
-        for task in tasks:
-            name = f"{method}_{task}"
-            if (out / f"{name}.pt").is_file() and not force:
-                log(f"{name}: {out / f'{name}.pt'} exists, skipped (--force retrains)")
-                continue
-            summary[name] = train_one(method, task, out, episodes=episodes, extra_layouts=tuple(extra_layouts),
-                                      held_out=held_out, steps=steps, time_budget_s=time_budget_s,
-                                      frames=frames, seed=seed, overrides=overrides,
-                                      show_progress=show_progress, log=log)
-            write_json_atomic(summary_path, summary)
-    total = round(time.perf_counter() - start, 1)
-    summary["total_s"] = total
-    summary.setdefault("total_s_by_run", {})[f"{','.join(methods)}:{','.join(tasks)}"] = total  # kept across runs
-    write_json_atomic(summary_path, summary)
-    log(f"train-all: {total} s in all; summary in {summary_path}")
-    return summary
+    _check_choices(methods, episodes)
+    summary_path, summary = _earlier_summary(out)
+    _use_torch_threads(threads)
+    def train_pair(method: str, task: str) -> dict:
+        return train_one(method, task, out, episodes=episodes, extra_layouts=tuple(extra_layouts), held_out=held_out,
+                         steps=steps, time_budget_s=time_budget_s, frames=frames, seed=seed, overrides=overrides,
+                         show_progress=show_progress, log=log)
+    seconds = _train_missing(train_pair, out, methods, tasks, force, summary, summary_path, log)
+    return _with_total(summary, summary_path, methods, tasks, seconds, log)
