@@ -21,6 +21,7 @@ import dataclasses
 import gc
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,7 @@ from rich.console import Console
 
 from hitl_study.policy import keys as K
 from hitl_study.policy.checkpoint import load_policy
-from hitl_study.policy.dataset import load_demonstrations
+from hitl_study.policy.dataset import Demonstrations, load_demonstrations
 from hitl_study.policy.modeling import DiffusionPolicy, action_to_matrix
 from hitl_study.policy.observations import build_training_set, resolve_task_objects, step_observation
 from hitl_study.policy.presets import make_config
@@ -123,6 +124,96 @@ def points_per_object() -> dict:
             for task in STAGE1_TASKS}
 
 
+@dataclass(frozen=True)
+class _BenchInputs:
+    """What every (method, preset) is measured on (see :func:`run_benchmarks`).
+
+    Attributes
+    ----------
+    tmp : Path
+        Folder of the datasets and of the checkpoints (each deleted once measured).
+    raw, raw_step
+        The 50k-point raw dataset and its step of the latency measurements.
+    demos_path, demos
+        The training and held-out demonstrations.
+    train_eps, held_eps : list of int
+    fast_steps : int
+        Training steps (the thesis preset stops at the fast preset's wall time first).
+    reps : dict
+        Latency repetitions per preset.
+    """
+
+    tmp: Path
+    raw: Demonstrations
+    raw_step: dict
+    demos_path: Path
+    demos: Demonstrations
+    train_eps: list[int]
+    held_eps: list[int]
+    fast_steps: int
+    reps: dict[str, int]
+
+
+def _bench_inputs(tmp: Path, n_train: int, n_held: int, ep_steps: int, fast_steps: int,
+                  reps: dict[str, int]) -> _BenchInputs:
+    """Write the seeded synthetic datasets into ``tmp``: one raw 50k-point step, and the demonstrations."""
+    raw = load_demonstrations(make_synthetic_demonstrations(
+        tmp / "raw.zarr", n_episodes=1, steps_per_episode=2, points_per_step=50_000, seed=11))
+    raw_step_arrays = raw.steps(np.array([1]))
+    raw_step = {K.POINT_CLOUD: raw_step_arrays[K.POINT_CLOUD][0], K.EE_POSITION: raw_step_arrays[K.EE_POSITION][0],
+                K.POINT_LABELS: raw_step_arrays[K.POINT_LABELS][0],
+                K.CENTROIDS: {p: c[0] for p, c in raw_step_arrays[K.CENTROIDS].items()}}
+    demos_path = make_synthetic_demonstrations(tmp / "demos.zarr", n_episodes=n_train + n_held,
+                                               steps_per_episode=ep_steps, points_per_step=6000, seed=7)
+    return _BenchInputs(tmp, raw, raw_step, demos_path, load_demonstrations(demos_path), list(range(n_train)),
+                        list(range(n_train, n_train + n_held)), fast_steps, reps)
+
+
+def _bench_preset(method: str, preset: str, inputs: _BenchInputs, console: Console,
+                  budget: float | None) -> tuple[dict, float]:
+    """Latency, training time and errors of one (method, preset).
+
+    Parameters
+    ----------
+    method, preset : str
+    inputs : _BenchInputs
+    console : Console
+        Receives a line per stage and the figures.
+    budget : float, optional
+        Wall-clock cap of the training: the fast preset's training time, given to the thesis one.
+
+    Returns
+    -------
+    entry : dict
+        The figures (see :func:`run_benchmarks`).
+    train_time_s : float
+    """
+    name = f"{method}:{preset}"
+    config = resolve_task_objects(make_config(method, preset), inputs.demos)
+    console.print(f"[bold]policy bench[/bold] {name}: latency")
+    entry = _latency(config, inputs.raw, inputs.raw_step, inputs.reps[preset])
+    torch.set_num_threads(TRAIN_THREADS)
+    console.print(f"[bold]policy bench[/bold] {name}: training")
+    ckpt = inputs.tmp / f"{method}_{preset}.pt"
+    result = train(config, inputs.demos_path, ckpt, steps=inputs.fast_steps, episodes=inputs.train_eps, seed=0,
+                   show_progress=False, time_budget_s=budget)
+    if preset != "fast":
+        entry["budget_note"] = (
+            f"thesis size cannot converge on this CPU: trained for the fast config's wall-clock "
+            f"budget ({budget:.0f} s), {result.steps} of {inputs.fast_steps} steps")
+    entry.update({
+        "train_steps": result.steps, "train_time_s": round(result.train_time_s, 1),
+        "s_per_step": round(result.train_time_s / max(1, result.steps), 3),
+        "batch_size": config.training.batch_size, "final_loss": round(result.final_loss, 5),
+        "train_error": _errors(ckpt, inputs.demos, inputs.train_eps),
+        "heldout_error": _errors(ckpt, inputs.demos, inputs.held_eps),
+    })
+    ckpt.unlink()
+    gc.collect()
+    console.print(f"  {name}: {entry}")
+    return entry, result.train_time_s
+
+
 def run_benchmarks(quick: bool = False) -> dict:
     """Measure the policies' latency, training time and accuracy.
 
@@ -152,46 +243,14 @@ def run_benchmarks(quick: bool = False) -> dict:
         "demos": "synthetic box approach (hitl_study.policy.synthetic)",
     }}
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        raw = load_demonstrations(make_synthetic_demonstrations(
-            tmp / "raw.zarr", n_episodes=1, steps_per_episode=2, points_per_step=50_000, seed=11))
-        raw_step_arrays = raw.steps(np.array([1]))
-        raw_step = {K.POINT_CLOUD: raw_step_arrays[K.POINT_CLOUD][0], K.EE_POSITION: raw_step_arrays[K.EE_POSITION][0],
-                    K.POINT_LABELS: raw_step_arrays[K.POINT_LABELS][0],
-                    K.CENTROIDS: {p: c[0] for p, c in raw_step_arrays[K.CENTROIDS].items()}}
-        demos_path = make_synthetic_demonstrations(tmp / "demos.zarr", n_episodes=n_train + n_held,
-                                                   steps_per_episode=ep_steps, points_per_step=6000, seed=7)
-        demos = load_demonstrations(demos_path)
-        train_eps, held_eps = list(range(n_train)), list(range(n_train, n_train + n_held))
+        inputs = _bench_inputs(Path(tmp), n_train, n_held, ep_steps, fast_steps, reps)
         for method in METHODS:
-            budget = None
+            budget = None  # set by the fast preset, for the thesis one
             for preset in PRESETS:
-                name = f"{method}:{preset}"
-                config = resolve_task_objects(make_config(method, preset), demos)
-                console.print(f"[bold]policy bench[/bold] {name}: latency")
-                entry = _latency(config, raw, raw_step, reps[preset])
-                torch.set_num_threads(TRAIN_THREADS)
-                console.print(f"[bold]policy bench[/bold] {name}: training")
-                ckpt = tmp / f"{method}_{preset}.pt"
-                result = train(config, demos_path, ckpt, steps=fast_steps, episodes=train_eps, seed=0,
-                               show_progress=False, time_budget_s=budget)
+                entry, train_time_s = _bench_preset(method, preset, inputs, console, budget)
                 if preset == "fast":
-                    budget = result.train_time_s
-                else:
-                    entry["budget_note"] = (
-                        f"thesis size cannot converge on this CPU: trained for the fast config's wall-clock "
-                        f"budget ({budget:.0f} s), {result.steps} of {fast_steps} steps")
-                entry.update({
-                    "train_steps": result.steps, "train_time_s": round(result.train_time_s, 1),
-                    "s_per_step": round(result.train_time_s / max(1, result.steps), 3),
-                    "batch_size": config.training.batch_size, "final_loss": round(result.final_loss, 5),
-                    "train_error": _errors(ckpt, demos, train_eps),
-                    "heldout_error": _errors(ckpt, demos, held_eps),
-                })
-                ckpt.unlink()
-                gc.collect()
-                results[name] = entry
-                console.print(f"  {name}: {entry}")
+                    budget = train_time_s
+                results[f"{method}:{preset}"] = entry
     torch.set_num_threads(threads_before)
     results["points_per_object"] = points_per_object()
     console.print(f"  points_per_object: {results['points_per_object']}")
