@@ -137,3 +137,20 @@ def test_no_branch_on_a_method_name():
             if isinstance(node, ast.Compare) and _compares_a_method_name(node):
                 found.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}")
     assert found == []
+
+
+def test_modules_and_functions_stay_small():
+    """Modules under 450 lines; functions under about 60 (65 here) unless the docstring says
+    why they are long (docs/architecture.md)."""
+    big_modules, long_functions = [], []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        text = path.read_text()
+        if text.count("\n") > 450:
+            big_modules.append(str(path.relative_to(PACKAGE.parent)))
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                reason = "long on purpose" in (ast.get_docstring(node) or "").lower()
+                if lines > 65 and not reason:
+                    long_functions.append(f"{path.relative_to(PACKAGE.parent)}:{node.name} ({lines})")
+    assert big_modules == [] and long_functions == []
