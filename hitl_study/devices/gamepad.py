@@ -14,9 +14,10 @@ from types import ModuleType
 from hitl_study.devices.base import InputDevice
 from hitl_study.devices.mapping import GamepadMapping, load_gamepad_mapping
 from hitl_study.errors import UserInputError
+from hitl_study.extras import missing_extra
 from hitl_study.types import DeviceState
 
-INSTALL_HINT = "pygame is needed for gamepads: pip install 'hitl_study[gamepad]'"
+INSTALL_HINT = missing_extra(ModuleNotFoundError(name="pygame"))  # the extras' one wording
 
 
 def import_pygame() -> ModuleType:
