@@ -57,3 +57,13 @@ def test_a_command_imports_its_module_alone():
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                           timeout=120, check=True)
     assert done.stdout.splitlines()[-1] == "['hitl_study.commands.study']"
+
+
+@pytest.mark.parametrize("only", [["--only", "nope"], ["--only", "analysis,nope"],
+                                  ["--only", "sim", "--only", "nope"]])
+def test_bench_refuses_an_unknown_section_before_measuring(tmp_path, capsys, only):
+    out = tmp_path / "bench.json"
+    assert main(["bench", *only, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: --only 'nope': expected one of analysis, sim, policy"]
+    assert not out.exists()

@@ -12,6 +12,7 @@ from rich.console import Console
 
 from hitl_study import __version__
 from hitl_study.atomic import write_json_atomic
+from hitl_study.errors import UserInputError
 from hitl_study.cli import app
 
 # Each module exposes ``run_benchmarks(quick: bool) -> dict`` of named figures.
@@ -25,13 +26,18 @@ BENCH_MODULES = {
 @app.command()
 def bench(
     out: Path = typer.Option(Path("bench.json"), help="JSON file for the figures."),
-    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy)."),
+    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy; "
+                                   "repeat the option or separate them with commas)."),
     quick: bool = typer.Option(False, help="Fewer repetitions (a smoke run)."),
 ) -> None:
     """Measure speed figures (side by side where they compare) and write them as JSON."""
     from hitl_study.atomic import check_output_file
 
     check_output_file(out, "a JSON file")  # before the benchmarks, not after them
+    only = [name.strip() for item in only for name in item.split(",") if name.strip()]
+    unknown = [name for name in only if name not in BENCH_MODULES]
+    if unknown:
+        raise UserInputError(f"--only {unknown[0]!r}: expected one of {', '.join(BENCH_MODULES)}")
     console = Console(stderr=True)
     results: dict = {"version": __version__, "machine": platform.platform(), "sections": {}}
     for section, module_name in BENCH_MODULES.items():
