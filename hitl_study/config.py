@@ -149,11 +149,17 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _line_of(document: Any, loc: tuple) -> int | None:
-    """Line of the deepest key in ``loc`` that exists in the located document."""
+def line_of(document: Any, loc: tuple | str | None) -> int | None:
+    """Line of the deepest key of ``loc`` that exists in the located document.
+
+    ``loc`` is a tuple of keys and indices, or a dotted key (``unet.down_dims``, ``methods.0``);
+    None gives the document's own line.
+    """
+    if isinstance(loc, str):
+        loc = tuple(int(p) if p.isdigit() else p for p in loc.split("."))
     node = document
     line = getattr(document, "line", None)
-    for part in loc:
+    for part in loc or ():
         lines = getattr(node, "lines", None)
         if lines is None or part not in lines:
             break
@@ -228,7 +234,7 @@ def validate_document(document: Any, model: type[M], path: str | Path) -> M:
         elif "input" in error and error["type"] not in ("value_error",):
             message = f"{message} (got {echo(error['input'])})"
         raise UserInputError(
-            message, path=path, line=_line_of(document, loc), key=key
+            message, path=path, line=line_of(document, loc), key=key
         ) from None
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from hitl_study.config import _line_of, check_parameters
+from hitl_study.config import line_of, check_parameters
 from hitl_study.errors import UserInputError
 from hitl_study.registry import TASKS, controller_config
 from hitl_study.study.protocol import LoadedProtocol, Protocol, form_source, read_protocol
@@ -27,7 +27,7 @@ def _at(exc: UserInputError, document: Any, path: Path, loc: tuple) -> UserInput
     """``exc`` (raised without a place) placed in the protocol: ``loc`` plus the error's own key."""
     if exc.key is not None:
         loc = loc + (exc.key,)
-    line = _line_of(document, loc)
+    line = line_of(document, loc)
     return UserInputError(exc.message, path=path, line=line, key=".".join(str(p) for p in loc))
 
 

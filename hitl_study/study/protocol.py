@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
-from hitl_study.config import StrictModel, _line_of, read_yaml, validate_document
+from hitl_study.config import StrictModel, line_of, read_yaml, validate_document
 from hitl_study.constants import ALL_TASKS
 from hitl_study.errors import UserInputError, echo
 from hitl_study.registry import CONTROLLERS, FORMS, TASKS
@@ -224,7 +224,7 @@ def _check_names(document: Any, protocol: Protocol, path: Path) -> None:
             f"{registry.kind} {echo(name)} is not available: {hint}" if hint else
             f"unknown {registry.kind} {echo(name)} (known: {known})",
             path=path,
-            line=_line_of(document, loc),
+            line=line_of(document, loc),
             key=".".join(str(p) for p in loc),
         )
 
