@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import fields
 from importlib import import_module
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from hitl_study.errors import UserInputError, echo
 from hitl_study.extras import missing_extra
+from hitl_study.settings import build_settings, setting_fields
 
 T = TypeVar("T")
 
@@ -28,7 +28,7 @@ def _callable(obj: Any) -> bool:
 
 def _controller_class(obj: Any) -> bool:
     # duck-typed: this module sits below the controllers and cannot import their base class
-    return isinstance(obj, type) and hasattr(obj, "config_class") and hasattr(obj, "step")
+    return hasattr(obj, "config_class") and callable(obj)
 
 
 def warn(message: str) -> None:
@@ -161,7 +161,7 @@ CONTROLLERS: Registry = Registry(
 TASKS: Registry = Registry("task", "hitl_study.tasks", ("hitl_study.sim.tasks",))
 FORMS: Registry = Registry("form", "hitl_study.forms", ("hitl_study.surveys",))
 SOURCES: Registry = Registry(
-    "orientation source", "hitl_study.sources", ("hitl_study.control.sources",)
+    "orientation source", "hitl_study.sources", ("hitl_study.control",)
 )
 
 
@@ -195,7 +195,10 @@ def controller_config(name: str, params: Mapping[str, Any]) -> tuple[type, Any]:
     except KeyError as exc:
         raise UserInputError(str(exc.args[0])) from None
     config_cls = cls.config_class
-    known = {f.name for f in fields(config_cls) if f.init}
+    if not hasattr(config_cls, "__pydantic_fields__"):
+        raise UserInputError(f"controller {name!r}: its config {config_cls.__name__} is not a "
+                             "settings class (decorate it with hitl_study.settings.settings)")
+    known = setting_fields(config_cls)
     for key in params:
         if key not in known:
             raise UserInputError(
@@ -203,6 +206,6 @@ def controller_config(name: str, params: Mapping[str, Any]) -> tuple[type, Any]:
                 f"(known: {', '.join(sorted(known))})", key=str(key)
             )
     try:
-        return cls, config_cls(**params)
+        return cls, build_settings(config_cls, params, "controller parameter")
     except (TypeError, ValueError) as exc:  # a plugin config's own checks, not via UserInputError
         raise UserInputError(f"controller {name!r} refused its parameters: {echo(str(exc))}") from None

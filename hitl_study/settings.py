@@ -119,7 +119,8 @@ def settings_error(exc: ValidationError, what: str, values: Mapping[str, Any],
         expected = f"expected {count} values" if count else expected
     if error["type"] == "missing" and not isinstance(error["loc"][-1], int):
         return UserInputError(f"{what} {key!r} is required", key=key)
-    shown = values.get(top, error.get("input")) if top is not None else error.get("input")
+    on_item = bool(error["loc"]) and isinstance(error["loc"][-1], int) and "input" in error
+    shown = error.get("input") if on_item or top not in values else values[top]
     return UserInputError(f"{what} {key!r} = {echo(_listed(shown))}: {expected}", key=key)
 
 

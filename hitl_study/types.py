@@ -263,8 +263,33 @@ class Phase:
             raise ValueError(f"phase gripper {self.gripper!r} must be 'open', 'close' or None")
 
 
-# --- the study's words ------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CheckpointRequest:
+    """A trained-weights file a controller needs for one task, as its settings name it.
 
+    The controller only names the file; the workflow layer finds it on disk, loads it and checks
+    that it holds this method's policy (:mod:`hitl_study.workflows.checkpoints`).
+
+    Attributes
+    ----------
+    method : str
+        The policy method the file must hold (``"hitl_d"``).
+    path : str
+        The file as configured: absolute, or relative to the current directory and then to the
+        repository.
+    key : str
+        The setting that named it (``checkpoint`` or ``policy_dir``), for error messages.
+    task : str
+        The task it is for.
+    """
+
+    method: str
+    path: str
+    key: str
+    task: str
+
+
+# --- the study's words ------------------------------------------------------------------------
 
 class SessionStatus(StrEnum):
     """Where a participant's session stands (``sessions.status`` in the store, exported).

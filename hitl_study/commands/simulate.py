@@ -24,10 +24,12 @@ def simulate(
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
     from hitl_study.atomic import check_output_dir
     from hitl_study.study.preflight import validate_protocol
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
     from hitl_study.workflows.simulation import simulate_study
 
     check_output_dir(data)
-    validate_protocol(protocol)  # bad input fails here, before any worker or store starts
+    # bad input fails here, before any worker or store starts
+    validate_protocol(protocol, checkpoints=PolicyCheckpoints())
     sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
     console = Console(stderr=True)
     for s in sessions:

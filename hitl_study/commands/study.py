@@ -28,9 +28,11 @@ def protocol_validate(
 ) -> None:
     """Validate protocol files: schema, names, every parameter, form and checkpoint."""
     from hitl_study.study.preflight import validate_protocol
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
 
+    checkpoints = None if skip_checkpoints else PolicyCheckpoints()
     for path in files:
-        loaded = validate_protocol(path, checkpoints=not skip_checkpoints)
+        loaded = validate_protocol(path, checkpoints=checkpoints)
         p = loaded.protocol
         typer.echo(
             f"{path}: ok ({p.study}: {len(p.methods)} methods x {len(p.tasks)} tasks x "
@@ -93,6 +95,7 @@ def run(
     from hitl_study.atomic import check_output_dir
     from hitl_study.study.participant_id import check_participant_id
     from hitl_study.study.preflight import validate_protocol
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
     from hitl_study.workflows.session import run_participant
 
     if input_ is None:  # never a silent stand-in: it would write a synthetic participant
@@ -102,7 +105,8 @@ def run(
     if input_ == "keyboard" and not gui:
         raise UserInputError("--input keyboard reads the PyBullet window's keys: add --gui")
     check_output_dir(data)
-    loaded = validate_protocol(protocol)  # everything checked before the store is opened
+    # everything checked before the store is opened
+    loaded = validate_protocol(protocol, checkpoints=PolicyCheckpoints())
     participant = check_participant_id(participant, loaded.protocol.participant_id_pattern,
                                        warn=lambda line: typer.echo(f"warning: {line}", err=True))
     console = Console(stderr=True)

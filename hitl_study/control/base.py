@@ -8,25 +8,23 @@ Controllers import the device-state type but no device, and nothing of the study
 from __future__ import annotations
 
 import copy
-import math
-import types
-import typing
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, ClassVar
 
 import numpy as np
+from pydantic import PositiveFloat
 
-from hitl_study.errors import UserInputError, echo
 from hitl_study.registry import CONTROLLERS, controller_config
+from hitl_study.settings import setting, setting_default, setting_fields, settings
 from hitl_study.types import (
     BUTTON_ASSIST_TOGGLE,
     BUTTON_GRIPPER_CLOSE,
     BUTTON_GRIPPER_OPEN,
     BUTTON_MODE,
     DeviceState,
+    CheckpointRequest,
     RobotState,
     TwistCommand,
 )
@@ -43,90 +41,22 @@ DOF_GRIPPER = "gripper"
 DOFS = (DOF_POS_X, DOF_POS_Y, DOF_POS_Z, DOF_ROT_X, DOF_ROT_Y, DOF_ROT_Z, DOF_HEADING, DOF_GRIPPER)
 
 
-def param(default: Any, help: str, *, ge: float | None = None, gt: float | None = None,
-          le: float | None = None, lt: float | None = None) -> Any:
-    """A config field with a help text and bounds, checked by :class:`ControllerConfig`.
-
-    Bounds apply to a number, or to every element of a tuple of numbers.
-    """
-    meta = {"help": help, "ge": ge, "gt": gt, "le": le, "lt": lt}
-    if isinstance(default, (list, dict)):
-        raise TypeError("use a tuple default, configs are frozen")
-    return field(default=default, metadata=meta)
-
-
-def _bad(name: str, value: Any, expected: str) -> UserInputError:
-    return UserInputError(f"controller parameter {name!r} = {echo(value)}: {expected}", key=name)
-
-
-def _check_bounds(name: str, value: float, meta: typing.Mapping) -> None:
-    checks = (("ge", lambda v, b: v >= b, ">="), ("gt", lambda v, b: v > b, ">"),
-              ("le", lambda v, b: v <= b, "<="), ("lt", lambda v, b: v < b, "<"))
-    for key, ok, sign in checks:
-        bound = meta.get(key)
-        if bound is not None and not ok(value, bound):
-            raise _bad(name, value, f"expected {sign} {bound}")
-
-
-def _coerce(name: str, value: Any, kind: Any) -> Any:
-    """Check ``value`` against a field's annotation (float, int, bool, str, tuple[...])."""
-    origin = typing.get_origin(kind)
-    if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(kind)
-        if value is None and type(None) in options:
-            return None
-        kind = next(k for k in options if k is not type(None))
-        origin = typing.get_origin(kind)
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise _bad(name, value, "expected true/false")
-        return value
-    if kind in (float, int):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise _bad(name, value, "expected a number")
-        if kind is int and not float(value).is_integer():
-            raise _bad(name, value, "expected an integer")
-        if not math.isfinite(value):
-            raise _bad(name, value, "expected a finite number")
-        return kind(value)
-    if kind is str:
-        if not isinstance(value, str):
-            raise _bad(name, value, "expected a string")
-        return value
-    if origin is tuple:
-        args = typing.get_args(kind)
-        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-            raise _bad(name, value, "expected a list")
-        if len(args) == 2 and args[1] is Ellipsis:
-            args = (args[0],) * len(value)
-        if len(value) != len(args):
-            raise _bad(name, list(value), f"expected {len(args)} values")
-        return tuple(_coerce(name, v, a) for v, a in zip(value, args))
-    return value
-
-
-@dataclass(frozen=True)
+@settings
 class ControllerConfig:
-    """Base of every controller's config: speed caps. Subclasses add fields made with :func:`param`.
+    """Base of every controller's config: speed caps. Subclasses add fields made with
+    :func:`~hitl_study.settings.setting` and are decorated with :func:`~hitl_study.settings.settings`.
 
-    Every field is type- and range-checked in ``__post_init__``; lists become tuples. A bad value
-    raises ``UserInputError`` naming the parameter.
+    Every field is type- and range-checked when the config is built (docs/architecture.md,
+    "Settings"); lists become tuples. Cross-field rules go in :meth:`validate`, which raises
+    ``UserInputError`` naming the parameter.
     """
 
-    linear_cap: tuple[float, float, float] = param(
-        LINEAR_CAP, "m/s cap along base x, y, z", gt=0.0)
-    angular_cap: tuple[float, float, float] = param(
-        ANGULAR_CAP, "rad/s cap about tool x, y, z", gt=0.0)
+    linear_cap: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = setting(
+        LINEAR_CAP, "m/s cap along base x, y, z")
+    angular_cap: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = setting(
+        ANGULAR_CAP, "rad/s cap about tool x, y, z")
 
     def __post_init__(self) -> None:
-        hints = typing.get_type_hints(type(self))
-        for f in fields(self):
-            value = _coerce(f.name, getattr(self, f.name), hints[f.name])
-            object.__setattr__(self, f.name, value)
-            items = value if isinstance(value, tuple) else (value,)
-            for item in items:
-                if isinstance(item, (int, float)) and not isinstance(item, bool):
-                    _check_bounds(f.name, item, f.metadata)
         self.validate()
 
     def validate(self) -> None:
@@ -134,8 +64,8 @@ class ControllerConfig:
 
     def as_dict(self) -> dict[str, Any]:
         """Field name -> value, lists for tuples (for provenance files)."""
-        return {f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
-                for f in fields(self)}
+        return {name: list(v) if isinstance(v := getattr(self, name), tuple) else v
+                for name in setting_fields(type(self))}
 
 
 def gripper_command(device: DeviceState) -> float:
@@ -279,37 +209,17 @@ class Controller(ABC):
         """Release resources (background threads); the base has none."""
 
     @classmethod
-    def check_resources(cls, config: ControllerConfig, tasks: Sequence[str]) -> None:
-        """Check what the controller loads besides its config for ``tasks`` (checkpoint files).
+    def checkpoint_request(cls, config: ControllerConfig, task: str) -> CheckpointRequest | None:
+        """The trained-weights file this controller needs for ``task``, as its settings name it.
 
-        Called once before a session starts, so that a missing or broken file is refused before
-        anything is recorded; raises ``UserInputError`` (``key``: the parameter that names the
-        file). The base loads nothing.
-        """
-
-    @classmethod
-    def checkpoint_for(cls, config: ControllerConfig, task: str) -> Any:
-        """The trained-weights file this controller loads for ``task`` (a Path), or None.
-
-        Recorded in each session's provenance. Controllers that load a checkpoint override it
-        and raise ``UserInputError`` when the file is missing.
+        The workflow layer finds, loads and checks it before a session starts
+        (:mod:`hitl_study.workflows.checkpoints`) and hands it to :meth:`bind_scene`; the study
+        records its SHA-256 in the session's provenance. The base needs none.
         """
         return None
 
-    @classmethod
-    def checkpoint_training(cls, path: Any) -> dict:
-        """The training provenance (demos, steps, seed ...) stored in the checkpoint at ``path``.
-
-        Recorded in each session's provenance beside the file's SHA-256, for every file
-        :meth:`checkpoint_for` names. The base reads a hitl_study policy checkpoint (torch is
-        imported only here, when a controller loads one); raises ``UserInputError`` when the file
-        is not one.
-        """
-        from hitl_study.policy.checkpoint import load_checkpoint
-
-        return load_checkpoint(path).get("provenance", {})
-
-    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
+    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None,
+                   checkpoint: Any = None) -> None:
         """Hook for controllers that read the simulated scene; the base reads nothing.
 
         Parameters
@@ -320,6 +230,8 @@ class Controller(ABC):
         operator_phase : callable, optional
             ``() -> Phase or None``: the plan phase the operator is working on, when the operator
             is simulated and can say (a person at a device cannot).
+        checkpoint : object, optional
+            What :meth:`checkpoint_request` asked for, loaded (a policy).
         """
 
     @abstractmethod
@@ -374,10 +286,8 @@ def describe_controllers() -> list[dict[str, Any]]:
     rows = []
     for name in CONTROLLERS.names():
         cls = CONTROLLERS.get(name)
-        params = []
-        for f in fields(cls.config_class):
-            default = f.default if f.default is not MISSING else f.default_factory()  # type: ignore[misc]
-            params.append({"name": f.name, "default": default, "help": f.metadata.get("help", "")})
+        params = [{"name": name, "default": setting_default(info), "help": info.description or ""}
+                  for name, info in setting_fields(cls.config_class).items()]
         rows.append({
             "name": name,
             "module": cls.__module__,

@@ -7,7 +7,6 @@ docs/control.md (the original study code's mapping and caps).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,15 +21,15 @@ from hitl_study.control.base import (
     Controller,
     ControllerConfig,
     gripper_command,
-    param,
 )
 from hitl_study.registry import CONTROLLERS
+from hitl_study.settings import setting, settings
 from hitl_study.types import AXIS_TWIST, AXIS_X, AXIS_Y, DeviceState, RobotState, TwistCommand
 
 TRANSLATION, ORIENTATION = 0, 1
 
 
-@dataclass(frozen=True)
+@settings
 class CartesianConfig(ControllerConfig):
     """Settings of :class:`CartesianController`.
 
@@ -40,7 +39,7 @@ class CartesianConfig(ControllerConfig):
         Factor on the twist axis for linear z in the translation mode (0.6 in the study code).
     """
 
-    twist_z_scale: float = param(0.6, "factor on twist for linear z (translation mode)", ge=0.0, le=1.0)
+    twist_z_scale: float = setting(0.6, "factor on twist for linear z (translation mode)", ge=0.0, le=1.0)
 
 
 @CONTROLLERS.register("cartesian")

@@ -10,19 +10,19 @@ a trained policy is (docs/control.md, "The assistance ceiling").
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from hitl_study.control.base import param
-from hitl_study.control.shared import OwnSourceConfig, SharedOrientationController
-from hitl_study.registry import CONTROLLERS
+from hitl_study.control.shared import SharedLawConfig, SharedMethod
+from hitl_study.control.sources import OrientationSource, SourceType
+from hitl_study.registry import CONTROLLERS, SOURCES
+from hitl_study.settings import setting, settings
 from hitl_study.types import RobotState
 
 
-class PlanOrientation:
+class PlanOrientation(OrientationSource):
     """Orientation source: the target orientation of the operator's current plan phase.
 
     The phase comes from ``operator_phase`` (a simulated participant says which phase it is on).
@@ -40,7 +40,9 @@ class PlanOrientation:
         self.bias = bias if bias is not None else Rotation.identity()
         self.reset()
 
-    def bind(self, scene: Any, operator_phase: Callable[[], Any] | None) -> None:
+    def bind(self, scene: Any, operator_phase: Callable[[], Any] | None = None,
+             checkpoint: Any = None) -> None:
+        """Read ``scene``'s task plan and, when given, the operator's current phase."""
         self.scene, self.operator_phase = scene, operator_phase
         self.reset()
 
@@ -75,29 +77,26 @@ class PlanOrientation:
         return self._held
 
 
-@dataclass(frozen=True)
-class HitlOracleConfig(OwnSourceConfig):
-    """Settings of :class:`HitlOracleController`: the shared law's (its source is the plan)."""
+@settings
+class PlanSourceConfig:
+    """Settings of the plan source (``hitl_oracle``)."""
 
-    bias_deg: tuple[float, float, float] = param(
+    bias_deg: tuple[float, float, float] = setting(
         (0.0, 0.0, 0.0), "fixed error of every proposal: rotation vector in the base frame, deg "
         "((0, 0, 6): 6 deg off about the vertical)")
 
 
-@CONTROLLERS.register("hitl_oracle")
-class HitlOracleController(SharedOrientationController):
-    """HITL-D's shared control with the task plan as a perfect policy (simulation only, a ceiling)."""
+@settings
+class HitlOracleConfig(SharedLawConfig, PlanSourceConfig):
+    """Settings of ``hitl_oracle``: HITL-D's law and the plan source's."""
 
-    config_class = HitlOracleConfig
-    description = ("Assistance ceiling (simulation only): HITL-D's law, orientation from the task "
-                   "plan's phase")
 
-    def __init__(self, config: HitlOracleConfig | None = None) -> None:
-        config = config if config is not None else HitlOracleConfig()
-        self.plan_source = PlanOrientation(Rotation.from_rotvec(np.radians(config.bias_deg)))
-        super().__init__(config, source=self.plan_source)
+def plan_source(config: PlanSourceConfig) -> PlanOrientation:
+    """The plan source of ``config`` (its proposals turned by ``bias_deg``)."""
+    return PlanOrientation(Rotation.from_rotvec(np.radians(config.bias_deg)))
 
-    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None) -> None:
-        """Read ``scene``'s task plan and, when given, the operator's current phase."""
-        self.plan_source.bind(scene, operator_phase)
-        self.reset()
+
+SOURCES.add("hitl_oracle", SourceType(plan_source, PlanSourceConfig))
+CONTROLLERS.add("hitl_oracle", SharedMethod(
+    "hitl_oracle", HitlOracleConfig,
+    "Assistance ceiling (simulation only): HITL-D's law, orientation from the task plan's phase"))

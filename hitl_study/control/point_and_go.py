@@ -14,7 +14,6 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -31,34 +30,34 @@ from hitl_study.control.base import (
     Controller,
     ControllerConfig,
     gripper_command,
-    param,
 )
 from hitl_study.devices.base import apply_dead_zone
 from hitl_study.errors import UserInputError
 from hitl_study.registry import CONTROLLERS
+from hitl_study.settings import setting, settings
 from hitl_study.types import AXIS_TWIST, AXIS_X, AXIS_Y, DeviceState, RobotState, TwistCommand
 
 POINT_AND_GO, ORIENT = 0, 1
 _UP = np.array([0.0, 0.0, 1.0])
 
 
-@dataclass(frozen=True)
+@settings
 class PointAndGoConfig(ControllerConfig):
     """Settings of :class:`PointAndGoController` (gains and dead zones; speeds within the caps)."""
 
-    forward_speed: float = param(0.05, "m/s along the horizontal pointing axis at full stick", gt=0.0)
-    vertical_speed: float = param(0.048, "m/s along base z at full twist (mode 0)", gt=0.0)
-    sweep_rate: float = param(
+    forward_speed: float = setting(0.05, "m/s along the horizontal pointing axis at full stick", gt=0.0)
+    vertical_speed: float = setting(0.048, "m/s along base z at full twist (mode 0)", gt=0.0)
+    sweep_rate: float = setting(
         0.3, "rad/s about base z at full stick x; > 0: stick right turns clockwise seen from above")
-    twist_dead_zone: float = param(0.5, "twist dead zone, rescaled outside", ge=0.0, lt=1.0)
-    keep_flat: bool = param(True, "PD on the last joint keeps the tool x axis level")
-    keep_flat_kp: float = param(3.0, "keep-flat proportional gain, 1/s", ge=0.0)
-    keep_flat_kd: float = param(1.0, "keep-flat derivative gain (dimensionless)", ge=0.0)
-    keep_flat_modes: tuple[int, ...] = param((0,), "modes in which keep-flat runs")
-    keep_flat_capture_deg: float = param(
+    twist_dead_zone: float = setting(0.5, "twist dead zone, rescaled outside", ge=0.0, lt=1.0)
+    keep_flat: bool = setting(True, "PD on the last joint keeps the tool x axis level")
+    keep_flat_kp: float = setting(3.0, "keep-flat proportional gain, 1/s", ge=0.0)
+    keep_flat_kd: float = setting(1.0, "keep-flat derivative gain (dimensionless)", ge=0.0)
+    keep_flat_modes: tuple[int, ...] = setting((0,), "modes in which keep-flat runs")
+    keep_flat_capture_deg: float = setting(
         45.0, "keep-flat levels the tool x axis only while it is tilted less than this; beyond, "
         "the gripper was turned on its side on purpose and is left so", gt=0.0, le=90.0)
-    min_horizontal: float = param(
+    min_horizontal: float = setting(
         0.2, "below this horizontal length of the pointing axis, steer by the tool y axis",
         gt=0.0, lt=1.0)
 

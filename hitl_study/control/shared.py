@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -31,17 +31,18 @@ from hitl_study.control.base import (
     Controller,
     ControllerConfig,
     gripper_command,
-    param,
 )
 from hitl_study.control.sources import (
     AsyncTargets,
     OrientationSource,
     check_source_name,
     resolve_source,
+    source_type,
     timed_target,
 )
 from hitl_study.errors import UserInputError
 from hitl_study.registry import CONTROLLERS
+from hitl_study.settings import setting, settings
 from hitl_study.types import (
     AXIS_RX,
     AXIS_RY,
@@ -50,6 +51,7 @@ from hitl_study.types import (
     AXIS_X,
     AXIS_Y,
     AXIS_Z,
+    CheckpointRequest,
     DeviceState,
     RobotState,
     TwistCommand,
@@ -110,18 +112,25 @@ def orientation_law(
     return np.clip(gain * error, -caps, caps)
 
 
-@dataclass(frozen=True)
-class SharedOrientationConfig(ControllerConfig):
-    """Settings of :class:`SharedOrientationController`."""
+@settings
+class SharedLawConfig(ControllerConfig):
+    """Settings of the shared orientation law, which every shared-control method has."""
 
-    gain: float = param(DEFAULT_GAIN, "K of the orientation law, 1/s (our reading: ~1.43)", ge=0.0)
-    dead_band_deg: float = param(DEFAULT_DEAD_BAND_DEG, "per-axis dead band of the error, deg", ge=0.0)
-    asynchronous: bool = param(
+    gain: float = setting(DEFAULT_GAIN, "K of the orientation law, 1/s (our reading: ~1.43)", ge=0.0)
+    dead_band_deg: float = setting(DEFAULT_DEAD_BAND_DEG, "per-axis dead band of the error, deg",
+                                   ge=0.0)
+    asynchronous: bool = setting(
         False, "run the source in a background thread, holding its last target")
-    twist_z_scale: float = param(0.6, "factor on twist for linear z", ge=0.0, le=1.0)
-    source: str = param("hold", "registered orientation source: 'hold', 'fixed' or a plugin's")
-    target_quaternion: tuple[float, float, float, float] | None = param(
-        None, "xyzw target of source 'fixed'")
+    twist_z_scale: float = setting(0.6, "factor on twist for linear z", ge=0.0, le=1.0)
+
+
+@settings
+class SharedOrientationConfig(SharedLawConfig):
+    """Settings of ``shared_orientation``: the law's, and a source type named by ``source``."""
+
+    source: str = setting("hold", "registered orientation source: 'hold', 'fixed' or a plugin's")
+    target_quaternion: tuple[float, float, float, float] | None = setting(
+        None, "xyzw target of source 'fixed'", sequence=True)
 
     def validate(self) -> None:
         q = self.target_quaternion
@@ -132,28 +141,32 @@ class SharedOrientationConfig(ControllerConfig):
         check_source_name(self.source, q)
 
 
-@dataclass(frozen=True)
-class OwnSourceConfig(SharedOrientationConfig):
-    """Settings of a shared controller that brings its own orientation source (a policy, the plan):
-    the source parameters are refused."""
+class _Inference(OrientationSource):
+    """The background half of an asynchronous source: ``target(captured) = source.infer(captured)``."""
 
-    def validate(self) -> None:
-        super().validate()
-        if self.source != "hold" or self.target_quaternion is not None:
-            raise UserInputError("controller parameters 'source' / 'target_quaternion' do not apply: "
-                                 "this controller brings its own orientation source",
-                                 key="source" if self.source != "hold" else "target_quaternion")
+    def __init__(self, source: OrientationSource) -> None:
+        self.source = source
+
+    def target(self, captured: Any) -> np.ndarray | None:
+        return self.source.infer(captured)
+
+    @property
+    def latency_s(self) -> float | None:  # type: ignore[override]
+        return self.source.latency_s
 
 
-@CONTROLLERS.register("shared_orientation")
 class SharedOrientationController(Controller):
     """User translation + source-driven orientation, one mode, assistance on a toggle button.
 
+    The one controller of every shared-control method: a method is this controller, a source
+    type and a settings class (:class:`SharedMethod`).
+
     Parameters
     ----------
-    config : SharedOrientationConfig, optional
+    config : SharedLawConfig, optional
+        Default: ``SharedOrientationConfig()`` (source ``hold``).
     source : OrientationSource, optional
-        Replaces the source named in ``config.source`` (a policy object built by the caller).
+        Default: the source ``config.source`` names (a :class:`SharedOrientationConfig`).
     observation_fn : callable, optional
         ``RobotState -> observation`` handed to the source, called in the control thread each tick
         (a camera capture); default: the robot state itself.
@@ -171,19 +184,21 @@ class SharedOrientationController(Controller):
     ``linear = c_lin * (y, x, twist_z_scale * twist + z)``: only user axes, so zero user input gives
     zero linear velocity whatever the source proposes. ``angular = law + c_ang * (ry, -rx, -rz)``
     with the law of :func:`orientation_law` (applied while ``assistance`` is on), then capped again
-    by :meth:`Controller.step`. Asynchronous mode: each tick submits the newest observation to a
-    background thread and applies the newest finished target, so a slow source is held, not waited
-    for. Call :meth:`close` (or :meth:`reset`) to stop the thread.
+    by :meth:`Controller.step`. Asynchronous mode: on the ticks the source says are due
+    (:meth:`~hitl_study.control.sources.OrientationSource.due`) the control thread captures an
+    observation (:meth:`~hitl_study.control.sources.OrientationSource.capture`) and a background
+    thread infers from it, while each tick applies the newest finished target, so a slow source
+    is held, not waited for. Call :meth:`close` (or :meth:`reset`) to stop the thread.
     """
 
-    config_class = SharedOrientationConfig
+    config_class = SharedLawConfig
     mode_names = ("shared",)
     description = "User translation; orientation from a source (HITL-D law, docs/control.md)"
     has_assistance = True
 
     def __init__(
         self,
-        config: SharedOrientationConfig | None = None,
+        config: SharedLawConfig | None = None,
         source: OrientationSource | None = None,
         observation_fn: Callable[[RobotState], Any] | None = None,
     ) -> None:
@@ -195,11 +210,16 @@ class SharedOrientationController(Controller):
         self._worker: AsyncTargets | None = None
         super().__init__(config)
 
+    def bind_scene(self, scene: Any, operator_phase: Callable[[], Any] | None = None,
+                   checkpoint: Any = None) -> None:
+        """Hand the source the scene, the operator's phase and its loaded checkpoint."""
+        self.source.bind(scene, operator_phase, checkpoint)
+        self.reset()
+
     def reset(self) -> None:
         super().reset()
         self.close()
-        if hasattr(self.source, "reset"):
-            self.source.reset()
+        self.source.reset()
         self._last_target: tuple[np.ndarray | None, float] = (None, math.nan)  # the last real target
         self.latencies_s: list[float] = []
         self.targets_used: list[bool] = []
@@ -214,9 +234,10 @@ class SharedOrientationController(Controller):
         if not self.config.asynchronous:
             return timed_target(self.source, observation)
         if self._worker is None:
-            self._worker = AsyncTargets(self.source)
+            self._worker = AsyncTargets(_Inference(self.source))
         target, latency = self._worker.latest()
-        self._worker.submit(observation)
+        if self.source.due():
+            self._worker.submit(self.source.capture(observation))
         return target, latency
 
     def command(self, device: DeviceState, state: RobotState) -> TwistCommand:
@@ -251,3 +272,46 @@ class SharedOrientationController(Controller):
     def dofs(self, mode: int) -> tuple[str, ...]:
         self._check_mode(mode)
         return (DOF_POS_X, DOF_POS_Y, DOF_POS_Z, DOF_ROT_X, DOF_ROT_Y, DOF_ROT_Z, DOF_GRIPPER)
+
+
+@dataclass(frozen=True)
+class SharedMethod:
+    """A shared-control method: :class:`SharedOrientationController` given a registered source type.
+
+    Registered in :data:`~hitl_study.registry.CONTROLLERS` in place of a controller class: calling
+    it with a config builds the controller, with the source built from the same config.
+
+    Attributes
+    ----------
+    source : str or None
+        The source type (:data:`~hitl_study.registry.SOURCES`); None: the one ``config.source``
+        names (``shared_orientation``).
+    config_class : type
+        Settings of the law plus those of the source type (a subclass of both).
+    description : str
+    """
+
+    source: str | None
+    config_class: type
+    description: str
+    mode_names: ClassVar[tuple[str, ...]] = SharedOrientationController.mode_names
+    has_assistance: ClassVar[bool] = True
+
+    def _type(self, config: Any) -> Any:
+        return source_type(self.source if self.source is not None else config.source)
+
+    def __call__(self, config: SharedLawConfig | None = None) -> SharedOrientationController:
+        config = config if config is not None else self.config_class()
+        if not isinstance(config, self.config_class):
+            raise TypeError(f"{self.config_class.__name__} expected, got {type(config).__name__}")
+        source = self._type(config)(config) if self.source is not None else None
+        return SharedOrientationController(config, source=source)
+
+    def checkpoint_request(self, config: Any, task: str) -> CheckpointRequest | None:
+        """The trained-weights file the source needs for ``task`` (None: none)."""
+        return self._type(config).checkpoint_request(config, task)
+
+
+CONTROLLERS.add("shared_orientation", SharedMethod(
+    None, SharedOrientationConfig,
+    "User translation; orientation from a named source (HITL-D law, docs/control.md)"))

@@ -7,7 +7,6 @@ docs/control.md: Xbox 360 pad, left stick x/y and triggers translate, right stic
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from hitl_study.control.base import (
     gripper_command,
 )
 from hitl_study.registry import CONTROLLERS
+from hitl_study.settings import setting, settings
 from hitl_study.types import (
     AXIS_RX,
     AXIS_RY,
@@ -37,7 +37,7 @@ from hitl_study.types import (
 )
 
 
-@dataclass(frozen=True)
+@settings
 class SixDofConfig(ControllerConfig):
     """Settings of :class:`SixDofController` (the caps only)."""
 

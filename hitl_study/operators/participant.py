@@ -159,6 +159,9 @@ class SimulatedParticipant(Mover):
         """The plan phase being worked on (a lift of the hand between phases included), if any."""
         return self._retreat if self._retreat is not None else self._target
 
+    def close(self) -> None:
+        """Nothing to release: a model of a person holds no device."""
+
     # ------------------------------------------------------------------ plan tracking
     def _current(self, state: RobotState, plan: list[Phase]) -> Phase | None:
         if self._retreat is not None:

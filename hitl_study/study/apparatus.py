@@ -12,11 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
-from hitl_study.types import TrialOutcome
+from hitl_study.types import CheckpointRequest, TrialOutcome
 
 
 class Command(str, Enum):
@@ -99,10 +100,32 @@ class BlockExperience:
         return sum(t.mode_switches for t in self.trials)
 
 
+class CheckpointFiles(Protocol):
+    """Finds and reads the trained-weights files controllers name (the study core reads none).
+
+    :class:`hitl_study.workflows.checkpoints.PolicyCheckpoints` is the implementation; every
+    method raises ``UserInputError`` (``key``: the setting that named the file).
+    """
+
+    def locate(self, request: CheckpointRequest) -> Path:
+        """The file on disk."""
+
+    def check(self, request: CheckpointRequest) -> None:
+        """The file is there, of a format this code reads, and holds the request's method."""
+
+    def training(self, path: Path) -> dict:
+        """The training provenance stored in the file (demos, steps, seed ...)."""
+
+
 class Apparatus(Protocol):
-    """Runs trials: a scene, a controller and an input source, each stepping at the control rate."""
+    """Runs trials: a scene, a controller and an input source, each stepping at the control rate.
+
+    ``checkpoints`` finds the files its controllers load (None: they load none), so that the
+    session's provenance records each one's SHA-256.
+    """
 
     control_hz: float
+    checkpoints: CheckpointFiles | None
 
     def begin_block(self, method: Any, task: Any) -> None:
         """Prepare ``method`` (a MethodSpec) on ``task`` (a TaskSpec)."""

@@ -20,6 +20,7 @@ from typing import Any
 from hitl_study.config import line_of, check_parameters
 from hitl_study.errors import UserInputError
 from hitl_study.registry import TASKS, controller_config
+from hitl_study.study.apparatus import CheckpointFiles
 from hitl_study.study.protocol import LoadedProtocol, Protocol, form_source, read_protocol
 
 
@@ -31,14 +32,17 @@ def _at(exc: UserInputError, document: Any, path: Path, loc: tuple) -> UserInput
     return UserInputError(exc.message, path=path, line=line, key=".".join(str(p) for p in loc))
 
 
-def check_methods(document: Any, protocol: Protocol, path: Path, checkpoints: bool) -> None:
+def check_methods(document: Any, protocol: Protocol, path: Path,
+                  checkpoints: CheckpointFiles | None) -> None:
     """Build every method's controller config; with ``checkpoints``, check the files it loads."""
-    tasks = [t.task for t in protocol.tasks]
+    tasks = list(dict.fromkeys(t.task for t in protocol.tasks))
     for i, method in enumerate(protocol.methods):
         try:
-            cls, config = controller_config(method.controller, method.params)
-            if checkpoints:
-                cls.check_resources(config, tasks)
+            controller_type, config = controller_config(method.controller, method.params)
+            for task in tasks if checkpoints is not None else ():
+                request = controller_type.checkpoint_request(config, task)
+                if request is not None:
+                    checkpoints.check(request)
         except UserInputError as exc:
             raise _at(exc, document, path, ("methods", i, "params")) from None
 
@@ -66,16 +70,18 @@ def check_forms(document: Any, protocol: Protocol, path: Path) -> None:
                 raise _at(exc, document, path, loc if ref.options else ("forms", when, i)) from None
 
 
-def validate_protocol(path: str | Path, *, checkpoints: bool = True) -> LoadedProtocol:
+def validate_protocol(path: str | Path, *, checkpoints: CheckpointFiles | None) -> LoadedProtocol:
     """Check a protocol file completely, before anything is written.
 
     Parameters
     ----------
     path : str or Path
         The protocol YAML file.
-    checkpoints : bool
-        Also resolve and read the checkpoints the policy methods load (``protocol validate
-        --skip-checkpoints`` turns it off, to check a protocol before its policies are trained).
+    checkpoints : CheckpointFiles or None
+        Finds and reads the checkpoints the policy methods load
+        (:class:`~hitl_study.workflows.checkpoints.PolicyCheckpoints`); None checks none
+        (``protocol validate --skip-checkpoints``, to check a protocol before its policies are
+        trained, and apparatus that load no files).
 
     Returns
     -------

@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+from typing import Any
 
 from hitl_study import __version__
 from hitl_study.errors import UserInputError
@@ -66,8 +67,9 @@ def checkpoint_record(path: Path, training: dict, roots: Sequence[Path] = ()) ->
     path : Path
         The checkpoint file.
     training : dict
-        What the controller that loads it read from it (``Controller.checkpoint_training``: the
-        study core does not read checkpoints itself).
+        What the file says of its training (:meth:`CheckpointFiles.training
+        <hitl_study.study.apparatus.CheckpointFiles.training>`: the study core reads no
+        checkpoints itself).
     roots : sequence of Path
         Directories that paths are recorded relative to.
     """
@@ -75,8 +77,26 @@ def checkpoint_record(path: Path, training: dict, roots: Sequence[Path] = ()) ->
             "training": without_absolute_paths(training, roots)}
 
 
-def method_provenance(protocol, roots: Sequence[Path] = ()) -> list[dict]:
+def _checkpoint_entry(request: Any, checkpoints: Any, roots: Sequence[Path]) -> dict:
+    if checkpoints is None:
+        return {"path": None, "missing": "not looked up (this apparatus loads no files)"}
+    try:
+        path = checkpoints.locate(request)
+    except UserInputError as exc:
+        return {"path": None, "missing": without_absolute_paths(exc.message, roots)}
+    return checkpoint_record(path, checkpoints.training(path), roots)
+
+
+def method_provenance(protocol, roots: Sequence[Path] = (), checkpoints: Any = None) -> list[dict]:
     """Each method's controller, resolved config and, per task, the checkpoint it loads.
+
+    Parameters
+    ----------
+    protocol : Protocol
+    roots : sequence of Path
+        Directories that paths are recorded relative to.
+    checkpoints : CheckpointFiles, optional
+        Finds the files (:class:`~hitl_study.study.apparatus.CheckpointFiles`).
 
     Returns
     -------
@@ -87,26 +107,20 @@ def method_provenance(protocol, roots: Sequence[Path] = ()) -> list[dict]:
     """
     records = []
     for method in protocol.methods:
-        controller_class, config = controller_config(method.controller, method.params)
-        checkpoints = {}
+        controller_type, config = controller_config(method.controller, method.params)
+        files = {}
         for task in protocol.tasks:
-            try:
-                path = controller_class.checkpoint_for(config, task.task)
-            except UserInputError as exc:
-                checkpoints[task.id] = {"path": None,
-                                        "missing": without_absolute_paths(exc.message, roots)}
-                continue
-            if path is not None:
-                checkpoints[task.id] = checkpoint_record(
-                    Path(path), controller_class.checkpoint_training(Path(path)), roots)
+            request = controller_type.checkpoint_request(config, task.task)
+            if request is not None:
+                files[task.id] = _checkpoint_entry(request, checkpoints, roots)
         records.append({"method": method.id, "controller": method.controller,
                         "params": without_absolute_paths(config.as_dict(), roots),
-                        "checkpoints": checkpoints})
+                        "checkpoints": files})
     return records
 
 
 def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int,
-                       data_dir: Path | None = None) -> dict:
+                       data_dir: Path | None = None, checkpoints: Any = None) -> dict:
     """The provenance record stored with a new session.
 
     Parameters
@@ -115,6 +129,8 @@ def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int,
     counterbalance_row, slot, seed : int
     data_dir : Path, optional
         The study's data directory: paths under it are recorded relative to it.
+    checkpoints : CheckpointFiles, optional
+        Finds the files the controllers load (see :func:`method_provenance`).
 
     Returns
     -------
@@ -131,7 +147,7 @@ def session_provenance(loaded, *, counterbalance_row: int, slot: int, seed: int,
         "counterbalance_row": counterbalance_row,
         "slot": slot,
         "seed": seed,
-        "methods": method_provenance(loaded.protocol, roots),
+        "methods": method_provenance(loaded.protocol, roots, checkpoints),
         "git_commit": git_commit(Path(__file__).resolve().parent),
         "python": sys.version.split()[0],
         "platform": platform.platform(),

@@ -18,6 +18,7 @@ from hitl_study.errors import UserInputError
 from hitl_study.study.apparatus import (
     Apparatus,
     BlockExperience,
+    CheckpointFiles,
     Command,
     Experimenter,
     NoExperimenter,
@@ -92,9 +93,13 @@ def square_rows(protocol: Protocol) -> int | None:
 
 
 def register(
-    store: Store, loaded: LoadedProtocol, participant: str, *, resume: bool, synthetic: bool
+    store: Store, loaded: LoadedProtocol, participant: str, *, resume: bool, synthetic: bool,
+    checkpoints: CheckpointFiles | None = None,
 ) -> tuple[SessionRow, bool]:
     """Find or create the participant's session.
+
+    ``checkpoints`` finds the files the methods' controllers load, for the provenance record
+    (None: they load none).
 
     Returns
     -------
@@ -127,7 +132,7 @@ def register(
         return _continue(store, loaded, existing, resume), True
     if resume:
         raise UserInputError(f"participant {participant!r} has no session to resume")
-    return _new_session(store, loaded, participant, synthetic), False
+    return _new_session(store, loaded, participant, synthetic, checkpoints), False
 
 
 def _continue(store: Store, loaded: LoadedProtocol, existing: SessionRow, resume: bool) -> SessionRow:
@@ -151,14 +156,15 @@ def _continue(store: Store, loaded: LoadedProtocol, existing: SessionRow, resume
     return existing
 
 
-def _new_session(store: Store, loaded: LoadedProtocol, participant: str, synthetic: bool) -> SessionRow:
+def _new_session(store: Store, loaded: LoadedProtocol, participant: str, synthetic: bool,
+                 checkpoints: CheckpointFiles | None) -> SessionRow:
     """Insert the participant's session in the next free counterbalancing slot."""
     protocol = loaded.protocol
     seed = session_seed(protocol, participant)
     methods = [m.id for m in protocol.methods]
     # computed once, outside the write transaction (it asks git for the commit)
     base = session_provenance(loaded, counterbalance_row=-1, slot=-1, seed=seed,
-                              data_dir=store.data_dir)
+                              data_dir=store.data_dir, checkpoints=checkpoints)
 
     def assign(slot: int) -> tuple[list[str], int, dict]:
         order, row = method_order(methods, protocol.counterbalancing.scheme, slot,
@@ -259,7 +265,8 @@ def run_session(
     """
     experimenter = experimenter or NoExperimenter()
     say = progress or (lambda _line: None)
-    session, resumed = register(store, loaded, participant, resume=resume, synthetic=synthetic)
+    session, resumed = register(store, loaded, participant, resume=resume, synthetic=synthetic,
+                               checkpoints=apparatus.checkpoints)
     run = _SessionRun(loaded, store, session, apparatus, respondent, experimenter,
                       skip_familiarization, say)
     try:

@@ -35,6 +35,9 @@ class StandInApparatus:
         Chance per trial of one required reset halfway.
     tick_sleep_s : float
         Wall-clock sleep per tick (to make a session slow enough to interrupt in tests).
+    checkpoints : CheckpointFiles, optional
+        Finds the files the protocol's controllers name, for the session's provenance (the
+        stand-in loads none itself).
     """
 
     def __init__(
@@ -43,9 +46,11 @@ class StandInApparatus:
         participant_seed: int = 0,
         reset_probability: float = 0.2,
         tick_sleep_s: float = 0.0,
+        checkpoints: Any = None,
     ) -> None:
         self.tick_sleep_s = tick_sleep_s
         self.control_hz = control_hz
+        self.checkpoints = checkpoints
         self.skill = 0.6 + 0.8 * np.random.default_rng(participant_seed).random()
         self.participant_seed = participant_seed
         self.reset_probability = reset_probability

@@ -15,7 +15,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from hitl_study.config import StrictModel, read_yaml, validate_document
+from hitl_study.config import StrictModel, line_of, read_yaml, validate_document
 from hitl_study.errors import UserInputError, echo
 
 ID_PATTERN = r"^[A-Za-z][A-Za-z0-9_]*$"
@@ -193,16 +193,6 @@ class Form(StrictModel):
 # --------------------------------------------------------------------------- loading
 
 
-def _line(document: Any, loc: tuple) -> int | None:
-    node, line = document, getattr(document, "line", None)
-    for part in loc:
-        lines = getattr(node, "lines", None)
-        if lines is None or part not in lines:
-            break
-        line, node = lines[part], node[part]
-    return line
-
-
 def _value(document: Any, loc: tuple) -> Any:
     node = document
     for part in loc:
@@ -229,7 +219,7 @@ def _parse_key(key: str | None) -> tuple:
 
 def _refuse(message: str, path: Path, document: Any, loc: tuple) -> UserInputError:
     key = ".".join(str(p) for p in loc) or None
-    return UserInputError(message, path=path, line=_line(document, loc), key=key)
+    return UserInputError(message, path=path, line=line_of(document, loc), key=key)
 
 
 def _check_references(form: Form, document: Any, path: Path) -> None:
@@ -304,7 +294,7 @@ def load_form_file(path: str | Path) -> Form:
             message = (f"unknown item type {echo(given)}" if given is not None else "missing item type")
             message += f" (expected one of: {', '.join(ITEM_TYPES)})"
         raise UserInputError(
-            message, path=path, line=_line(document, loc) or exc.line,
+            message, path=path, line=line_of(document, loc) or exc.line,
             key=".".join(str(p) for p in loc) or None,
         ) from None
     _check_references(form, document, path)

@@ -8,6 +8,8 @@ module here serves one command or a few related ones, and a command in
 :mod:`hitl_study.commands` parses its options, calls one function from here and prints:
 
 - :mod:`~hitl_study.workflows.sim_apparatus`: the PyBullet apparatus the session runner drives;
+- :mod:`~hitl_study.workflows.checkpoints`: the policy checkpoints controllers name, found on
+  disk, loaded and checked;
 - :mod:`~hitl_study.workflows.session`: ``run``, one participant's session with a person, a
   keyboard or gamepad, or the core's stand-in;
 - :mod:`~hitl_study.workflows.simulation`: ``simulate``, whole sessions with simulated participants;

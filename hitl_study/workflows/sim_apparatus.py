@@ -13,12 +13,14 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from hitl_study.control.base import Controller, make_controller
+from hitl_study.control.base import Controller
 from hitl_study.devices.base import InputDevice
+from hitl_study.registry import controller_config
 from hitl_study.sim.camera import STUDY_CAMERA
 from hitl_study.sim.scene import TaskScene
 from hitl_study.study.apparatus import Tick
 from hitl_study.types import DeviceState, Phase, RobotState
+from hitl_study.workflows.checkpoints import PolicyCheckpoints, bind_controller
 
 MODE_COLUMN = "mode"
 
@@ -39,6 +41,8 @@ class InputSource(Protocol):
     def take_events(self) -> list[tuple[str, dict]]: ...
 
     def current_phase(self) -> Phase | None: ...
+
+    def close(self) -> None: ...
 
 
 class DeviceInput:
@@ -132,6 +136,7 @@ class SimApparatus:
         self.realtime = realtime
         self.region = region
         self.practice_seed = practice_seed
+        self.checkpoints = PolicyCheckpoints()
         self.scenes: dict[tuple, TaskScene] = {}
         self.scene: TaskScene | None = None
         self.controller: Controller | None = None
@@ -153,8 +158,9 @@ class SimApparatus:
         self.scene = self.scenes[key]
         if self.controller is not None:
             self.controller.close()
-        self.controller = make_controller(method.controller, **method.params)
-        self.controller.bind_scene(self.scene, operator_phase=self.source.current_phase)
+        controller_type, config = controller_config(method.controller, method.params)
+        self.controller = controller_type(config)
+        bind_controller(self.controller, controller_type, self.scene, self.source.current_phase)
         if isinstance(self.source, DeviceInput):
             self.source.attach(self.scene)
         self.source.begin_block(self.controller)
@@ -218,8 +224,7 @@ class SimApparatus:
         if self.controller is not None:
             self.controller.close()
             self.controller = None
-        if hasattr(self.source, "close"):
-            self.source.close()
+        self.source.close()
         for scene in self.scenes.values():
             scene.close()
         self.scenes.clear()

@@ -29,7 +29,7 @@ def test_it_proposes_the_operators_phase_at_the_nearest_symmetric_yaw(scene):
                   yaw_period=np.pi / 2)
     oracle = make_controller("hitl_oracle")
     oracle.bind_scene(scene, operator_phase=lambda: phase)
-    proposal = oracle.plan_source.target(state)
+    proposal = oracle.source.target(state)
     hand = Rotation.from_quat(state.ee_quaternion)
     # of the four equivalent grasps the one nearest the hand, not the plan's own
     assert _angle_deg(proposal, phase.nearest_target(hand)) < 1e-6
@@ -45,9 +45,9 @@ def test_a_phase_without_an_orientation_holds_the_last_proposal_and_bias_turns_i
     current = {"phase": next(phases)}
     oracle = make_controller("hitl_oracle", bias_deg=[0.0, 0.0, 6.0])
     oracle.bind_scene(scene, operator_phase=lambda: current["phase"])
-    before = oracle.plan_source.target(state)
+    before = oracle.source.target(state)
     current["phase"] = next(phases)
-    assert np.array_equal(oracle.plan_source.target(state), before)  # held
+    assert np.array_equal(oracle.source.target(state), before)  # held
     planned = Rotation.from_quat(first.target_quaternion)
     assert _angle_deg(before, planned) == pytest.approx(6.0, abs=1e-6)
     assert _angle_deg(before, Rotation.from_euler("z", np.radians(6.0)) * planned) < 1e-6
@@ -59,12 +59,12 @@ def test_without_an_operator_phase_it_follows_the_plan_by_position(scene):
     plan = scene.plan()
     oracle = make_controller("hitl_oracle")
     oracle.bind_scene(scene)
-    assert _angle_deg(oracle.plan_source.target(state), Rotation.from_quat(plan[0].target_quaternion)) < 1e-6
-    assert oracle.plan_source._key == (plan[0].name, plan[0].object)
+    assert _angle_deg(oracle.source.target(state), Rotation.from_quat(plan[0].target_quaternion)) < 1e-6
+    assert oracle.source._key == (plan[0].name, plan[0].object)
     at_approach = type(state)(np.asarray(plan[0].target_position), state.ee_quaternion,
                               state.joint_positions, state.joint_velocities, 1.0)
-    oracle.plan_source.target(at_approach)
-    assert oracle.plan_source._key == (plan[1].name, plan[1].object)
+    oracle.source.target(at_approach)
+    assert oracle.source._key == (plan[1].name, plan[1].object)
 
 
 def test_it_never_translates_and_its_source_cannot_be_replaced(scene):

@@ -18,7 +18,7 @@ from hitl_study.control import (
     orientation_error,
     orientation_law,
 )
-from hitl_study.control.sources import FixedOrientation
+from hitl_study.control.sources import FixedOrientation, OrientationSource
 from hitl_study.errors import UserInputError
 from hitl_study.registry import SOURCES
 from hitl_study.types import DeviceState
@@ -119,7 +119,7 @@ def test_assistance_toggle_and_no_mode_switches(state_at):
     assert np.isnan(c.latencies_s[1]) and not c.targets_used[1]
 
 
-class ReportingSource:
+class ReportingSource(OrientationSource):
     """A source that reports its own inference time."""
 
     latency_s = 0.123
@@ -138,7 +138,7 @@ def test_latency_is_logged_per_step(state_at):
     assert 0.0 <= measured.latencies_s[0] < 0.05
 
 
-class SlowSource:
+class SlowSource(OrientationSource):
     """Takes ``delay_s`` per inference, counts calls, proposes a different target per call."""
 
     def __init__(self, delay_s: float) -> None:
@@ -177,7 +177,7 @@ def test_asynchronous_source_is_held_while_inference_is_slower_than_the_loop(sta
 
 
 def test_source_errors_surface_in_the_control_thread(state_at):
-    class Broken:
+    class Broken(OrientationSource):
         def target(self, observation):
             raise RuntimeError("policy crashed")
 
@@ -204,7 +204,7 @@ def test_sources_by_name(state_at):
             make_controller("shared_orientation", source=spec)
     SOURCES.add("test_not_a_source", lambda config: 3.14)
     try:
-        with pytest.raises(UserInputError, match="float, which has no target()"):
+        with pytest.raises(UserInputError, match="built a float, not an OrientationSource"):
             make_controller("shared_orientation", source="test_not_a_source")
     finally:
         SOURCES.remove("test_not_a_source")

@@ -111,7 +111,7 @@ def test_register_refuses_an_id_the_cli_did_not_check(protocol, tmp_path):
     from hitl_study.study.runner import register
     from hitl_study.study.store import Store
 
-    loaded = validate_protocol(protocol)
+    loaded = validate_protocol(protocol, checkpoints=None)
     with Store(tmp_path / "data") as store:
         with pytest.raises(UserInputError, match="participant_id_pattern"):
             register(store, loaded, "P 01", resume=False, synthetic=True)

@@ -72,7 +72,7 @@ LATE = {
     "non-unit quaternion": (with_method("{source: fixed, target_quaternion: [0, 0, 0, 2]}",
                                         "shared_orientation"), ("unit quaternion",)),
     "oracle given a source": (with_method("{source: fixed, target_quaternion: [0, 0, 0, 1]}",
-                                          "hitl_oracle"), ("do not apply",)),
+                                          "hitl_oracle"), ("methods.1.params.source", "unknown parameter")),
     "policy_hz 0": (with_method("{policy_hz: 0}", "hitl_d"), ("methods.1.params.policy_hz", "> 0.0")),
     "policy_hz .inf": (with_method("{policy_hz: .inf}", "hitl_d"), ("finite",)),
     "threads 0": (with_method("{threads: 0}", "hitl_d"), (">= 1",)),

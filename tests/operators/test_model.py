@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hitl_study.control import make_controller
+from hitl_study.control import OrientationSource, make_controller
 from hitl_study.operators.model import probe_mode, solve_deflections
 from hitl_study.operators.params import draw_participant, participant_seed
 from hitl_study.operators.respondent import SimulatedRespondent, experience_badness
@@ -58,7 +58,7 @@ def test_probing_point_and_go_learns_the_twist_dead_zone_and_keeps_its_filter_st
     assert ctrl._last_tilt == before
 
 
-class _CountingSource:
+class _CountingSource(OrientationSource):
     """An orientation source that counts how often it is asked (a policy query costs ~10 ms)."""
 
     def __init__(self):

@@ -12,8 +12,7 @@ from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from hitl_study.cli import app, main
-from hitl_study.control import make_controller
-from hitl_study.control.policy_shared import HitlDController, resolve_checkpoint
+from hitl_study.control import PolicySource, SharedOrientationController
 from hitl_study.devices.base import InputDevice
 from hitl_study.errors import UserInputError
 from hitl_study.policy.checkpoint import load_policy
@@ -21,7 +20,9 @@ from hitl_study.policy.configuration import EncoderConfig, UNetConfig
 from hitl_study.policy.presets import make_config
 from hitl_study.policy.training import train
 from hitl_study.sim.scene import TaskScene
+from hitl_study.registry import controller_config
 from hitl_study.types import DeviceState
+from hitl_study.workflows.checkpoints import bind_controller, locate_checkpoint
 from hitl_study.workflows.recording import (
     check_replay,
     choose_frames,
@@ -107,13 +108,21 @@ def test_choose_frames_and_replay_check():
         check_replay(a, b, 7)
 
 
+def _bound(name: str, scene: TaskScene, **params) -> SharedOrientationController:
+    """The controller ``name`` bound to ``scene`` as a session binds it (checkpoint from disk)."""
+    controller_type, config = controller_config(name, params)
+    controller = controller_type(config)
+    bind_controller(controller, controller_type, scene)
+    return controller
+
+
 def test_zero_input_holds_position_while_the_policy_rotates(checkpoint):
     torch.set_num_threads(1)
     scene = TaskScene(TASK, seed=0)
     try:
-        controller = make_controller("hitl_d", checkpoint=str(checkpoint))
-        assert isinstance(controller, HitlDController) and controller.n_modes == 1
-        controller.bind_scene(scene)
+        controller = _bound("hitl_d", scene, checkpoint=str(checkpoint))
+        assert isinstance(controller.source, PolicySource) and controller.source.method == "hitl_d"
+        assert controller.n_modes == 1
         controller.reset()
         start = scene.robot_state()
         r0 = Rotation.from_quat(start.ee_quaternion)
@@ -130,10 +139,10 @@ def test_zero_input_holds_position_while_the_policy_rotates(checkpoint):
         assert rotated > 2.0, rotated
         assert controller.mode_switches == 0
         # queried every 3 ticks (30 Hz / 10 Hz), the held target's latency logged per tick
-        assert len(controller.policy_source.query_latencies_s) == 100
+        assert len(controller.source.query_latencies_s) == 100
         assert len(controller.latencies_s) == 300 and np.isfinite(controller.latencies_s).all()
         # the target it steers to is the policy's prediction for the scene as it was at the last query
-        assert np.median(controller.policy_source.query_latencies_s) < 1.0
+        assert np.median(controller.source.query_latencies_s) < 1.0
         assert policy.config.method == "hitl_d"
     finally:
         scene.close()
@@ -143,9 +152,8 @@ def test_missing_checkpoint_is_one_line(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     scene = TaskScene("shape_match", seed=0)
     try:
-        controller = make_controller("hitl_d", policy_dir="nowhere")
         with pytest.raises(UserInputError) as info:
-            controller.bind_scene(scene)
+            _bound("hitl_d", scene, policy_dir="nowhere")
     finally:
         scene.close()
     message = str(info.value)
@@ -157,17 +165,18 @@ def test_missing_checkpoint_is_one_line(tmp_path, monkeypatch):
 def test_wrong_method_checkpoint_is_refused(checkpoint):
     scene = TaskScene(TASK, seed=0)
     try:
-        controller = make_controller("hitl_hgd", checkpoint=str(checkpoint))
-        with pytest.raises(UserInputError, match="is a hitl_d policy"):
-            controller.bind_scene(scene)
+        with pytest.raises(UserInputError, match="a hitl_d policy; hitl_hgd needs a hitl_hgd one"):
+            _bound("hitl_hgd", scene, checkpoint=str(checkpoint))
     finally:
         scene.close()
 
 
 def test_relative_checkpoint_falls_back_to_the_repository(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    cfg = make_controller("hitl_d", checkpoint="pyproject.toml").config
-    assert resolve_checkpoint(cfg, "hitl_d", TASK).name == "pyproject.toml"
+    controller_type, config = controller_config("hitl_d", {"checkpoint": "pyproject.toml"})
+    request = controller_type.checkpoint_request(config, TASK)
+    assert locate_checkpoint(request).name == "pyproject.toml"
+    assert locate_checkpoint(request).parent != tmp_path
 
 
 class ScriptedPad(InputDevice):
@@ -234,8 +243,7 @@ def test_hgd_policy_from_recorded_demonstrations_drives_hitl_hgd(recorded, tmp_p
     assert list(policy.config.task_objects) == ["screwdriver", "cylinder"]
     scene = TaskScene(TASK, seed=0)
     try:
-        controller = make_controller("hitl_hgd", checkpoint=str(out))
-        controller.bind_scene(scene)
+        controller = _bound("hitl_hgd", scene, checkpoint=str(out))
         controller.reset()
         start = scene.robot_state()
         idle = DeviceState.idle()
@@ -246,7 +254,7 @@ def test_hgd_policy_from_recorded_demonstrations_drives_hitl_hgd(recorded, tmp_p
         end = scene.robot_state()
         assert np.linalg.norm(end.ee_position - start.ee_position) <= 0.002
         assert controller.mode_switches == 0
-        assert len(controller.policy_source.query_latencies_s) == 30
+        assert len(controller.source.query_latencies_s) == 30
         assert np.isfinite(controller.latencies_s).all() and all(controller.targets_used)
     finally:
         scene.close()

@@ -10,7 +10,7 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from hitl_study.control.policy_shared import ColourCloudView, PolicySource
+from hitl_study.control.policy_source import ColourCloudView, PolicySource, PolicySourceConfig
 from hitl_study.operators.demonstrator import DemoStep
 from hitl_study.policy import keys as K
 from hitl_study.policy.dataset import load_demonstrations, write_demonstrations
@@ -58,8 +58,8 @@ def _policy(config) -> DiffusionPolicy:
 
 
 def _run_time(policy, scene) -> tuple[PolicySource, dict]:
-    source = PolicySource(ColourCloudView())
-    source.bind(policy, scene, 1)
+    source = PolicySource(PolicySourceConfig(), "hitl_d", ColourCloudView())
+    source.bind(scene, checkpoint=policy)
     return source, source.observe(source.capture(scene.robot_state()))
 
 

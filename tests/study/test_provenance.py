@@ -14,6 +14,7 @@ from hitl_study.study.protocol import load_protocol
 from hitl_study.study.runner import run_session
 from hitl_study.study.standin import StandInApparatus, StandInRespondent
 from hitl_study.study.store import Store
+from hitl_study.workflows.checkpoints import PolicyCheckpoints
 
 TRAINING = {"demos_path": "/root/demos/hitl_d_core_reach.zarr", "demos_sha256": "d" * 64,
             "steps": 1200, "seed": 7, "episodes": 40}
@@ -29,7 +30,8 @@ def _policy_study(tmp_path, protocol_file):
         f"  - controller: hitl_d\n    params: {{policy_dir: {data / 'policies'}, policy_hz: 5}}\n")
     protocol_file.write_text(text)
     with Store(data) as store:
-        run_session(load_protocol(protocol_file), store, "P01", StandInApparatus(),
+        run_session(load_protocol(protocol_file), store, "P01",
+                    StandInApparatus(checkpoints=PolicyCheckpoints()),
                     StandInRespondent(), synthetic=True)
     return data, checkpoint
 

@@ -6,6 +6,7 @@ import pytest
 
 from hitl_study.errors import UserInputError
 from hitl_study.study.preflight import validate_protocol
+from hitl_study.workflows.checkpoints import PolicyCheckpoints
 from hitl_study.study.standin import StandInApparatus, StandInRespondent
 from hitl_study.study.store import Store
 from hitl_study.types import SessionStatus
@@ -18,7 +19,7 @@ def loaded(tmp_path):
     register_stand_in_names()
     path = tmp_path / "protocol.yaml"
     path.write_text(PROTOCOL)
-    return validate_protocol(path)
+    return validate_protocol(path, checkpoints=PolicyCheckpoints())
 
 
 def test_the_stand_in_has_no_experimenter_and_a_seeded_participant(loaded):

@@ -1,27 +1,26 @@
 """Example hitl_study plugin: ``damped_cartesian``, a low-pass filtered Cartesian controller.
 
-A controller plugin is a config dataclass (subclass of ``ControllerConfig``, fields made with
-``param``) plus a ``Controller`` subclass, exposed in the ``hitl_study.controllers`` entry-point
+A controller plugin is a settings class (a subclass of ``ControllerConfig`` decorated with
+``hitl_study.settings.settings``, fields made with ``setting``) plus a ``Controller`` subclass, exposed in the ``hitl_study.controllers`` entry-point
 group. hitl_study loads it the first time a controller is looked up.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from hitl_study.control import CartesianConfig, CartesianController, param
+from hitl_study.control import CartesianConfig, CartesianController
+from hitl_study.settings import setting, settings
 from hitl_study.types import DeviceState, RobotState, TwistCommand
 
 __all__ = ["DampedCartesianConfig", "DampedCartesianController"]
 
 
-@dataclass(frozen=True)
+@settings
 class DampedCartesianConfig(CartesianConfig):
     """Cartesian settings plus the filter's time constant."""
 
-    time_constant_s: float = param(0.2, "first-order low-pass time constant, s", gt=0.0)
+    time_constant_s: float = setting(0.2, "first-order low-pass time constant, s", gt=0.0)
 
 
 class DampedCartesianController(CartesianController):

@@ -1,0 +1,103 @@
+"""Checkpoint files on disk: where a controller's named checkpoint is, and what it holds.
+
+Controllers only name the file they need (:class:`~hitl_study.types.CheckpointRequest`); this
+module finds it (an absolute path, else the current directory, then the repository), loads it and
+checks it holds the method's policy. :class:`PolicyCheckpoints` is what the study core is given
+to check a protocol and record each file's SHA-256 (docs/architecture.md, "Layers").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import hitl_study
+from hitl_study.errors import UserInputError
+from hitl_study.types import CheckpointRequest
+
+
+def candidate_paths(request: CheckpointRequest) -> list[Path]:
+    """Where the requested file may be, in the order looked at."""
+    path = Path(request.path)
+    if path.is_absolute():
+        return [path]
+    return [Path.cwd() / path, Path(hitl_study.__file__).parents[1] / path]
+
+
+def locate_checkpoint(request: CheckpointRequest) -> Path:
+    """The requested file on disk.
+
+    Raises
+    ------
+    UserInputError
+        No such file (names the expected path, how to train it, and the setting that named it).
+    """
+    candidates = candidate_paths(request)
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise UserInputError(
+        f"no {request.method} policy for task {request.task!r}: expected {candidates[0]}; run "
+        f"`hitl-study train-all --methods {request.method} --tasks {request.task}` to train it",
+        key=request.key)
+
+
+def load_checkpoint_policy(request: CheckpointRequest) -> Any:
+    """The requested file's policy, checked to be the request's method.
+
+    Returns
+    -------
+    DiffusionPolicy
+
+    Raises
+    ------
+    UserInputError
+        Missing file, one this code cannot read, or a policy of another method (``key``: the
+        setting that named the file).
+    """
+    from hitl_study.policy.checkpoint import load_policy
+
+    path = locate_checkpoint(request)
+    try:
+        policy = load_policy(path)
+    except UserInputError as exc:
+        raise UserInputError(exc.one_line(), key=request.key) from None
+    if policy.config.method != request.method:
+        raise UserInputError(f"{path}: a {policy.config.method} policy; {request.method} needs a "
+                             f"{request.method} one", key=request.key)
+    return policy
+
+
+class PolicyCheckpoints:
+    """The study core's access to policy checkpoints
+    (:class:`~hitl_study.study.apparatus.CheckpointFiles`)."""
+
+    def locate(self, request: CheckpointRequest) -> Path:
+        return locate_checkpoint(request)
+
+    def check(self, request: CheckpointRequest) -> None:
+        load_checkpoint_policy(request)
+
+    def training(self, path: Path) -> dict:
+        from hitl_study.policy.checkpoint import load_checkpoint
+
+        return load_checkpoint(path).get("provenance", {})
+
+
+def bind_controller(controller: Any, controller_type: Any, scene: Any,
+                    operator_phase: Any = None) -> Path | None:
+    """Bind ``controller`` to ``scene`` with the checkpoint it names for the scene's task.
+
+    Returns
+    -------
+    Path or None
+        The checkpoint loaded (None: the controller needs none).
+    """
+    request = controller_type.checkpoint_request(controller.config, scene.task_name)
+    policy = None if request is None else load_checkpoint_policy(request)
+    controller.bind_scene(scene, operator_phase, policy)
+    return None if request is None else locate_checkpoint(request)
+
+
+__all__ = ["PolicyCheckpoints", "bind_controller", "candidate_paths", "load_checkpoint_policy",
+           "locate_checkpoint"]
