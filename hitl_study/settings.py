@@ -52,13 +52,15 @@ def settings(cls: type[T] | None = None, /, *, kw_only: bool = False) -> Any:
 def setting(default: Any = dataclasses.MISSING, help: str = "", **bounds: Any) -> Any:
     """A settings field: its default, a help text and pydantic bounds (``ge``, ``gt``, ``le`` ...).
 
-    A tuple field also takes a list (YAML has no tuples); give per-item bounds in the annotation
-    (``tuple[PositiveFloat, ...]``). Without ``default`` the field is required.
+    A tuple field also takes a list (YAML has no tuples); say ``sequence=True`` for one whose
+    default is None or absent. Give per-item bounds in the annotation (``tuple[PositiveFloat,
+    ...]``). Without ``default`` the field is required.
     """
     if isinstance(default, (list, dict, set)):
         raise TypeError("use a tuple default: settings are frozen")
-    tuple_like = isinstance(default, tuple) or bounds.pop("sequence", False)
-    extra = {"strict": False} if tuple_like else {}
+    sequence = bounds.pop("sequence", False)
+    # YAML has no tuples: a list stands for one (its items stay strict)
+    extra = {"strict": False} if sequence or isinstance(default, tuple) else {}
     if default is dataclasses.MISSING:
         return Field(description=help, **bounds, **extra)
     return Field(default, description=help, **bounds, **extra)

@@ -154,3 +154,10 @@ def test_modules_and_functions_stay_small():
                 if lines > 65 and not reason:
                     long_functions.append(f"{path.relative_to(PACKAGE.parent)}:{node.name} ({lines})")
     assert big_modules == [] and long_functions == []
+
+
+def test_controllers_touch_no_files() -> None:
+    """Controllers only name their checkpoints; the workflow layer finds and loads them."""
+    for path in sorted((PACKAGE / "control").glob("*.py")):
+        assert "pathlib" not in imported_modules(path), path.name
+        assert "hitl_study.policy.checkpoint" not in imported_modules(path), path.name

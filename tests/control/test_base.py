@@ -122,3 +122,23 @@ def test_device_state_rejects_out_of_range_axes():
     with pytest.raises(ValueError):
         DeviceState(axes={"x": 1.5})
     assert DeviceState.idle().axis("x") == 0.0
+
+
+def test_a_config_that_is_no_settings_class_is_refused_in_one_line():
+    import dataclasses
+
+    from hitl_study.control import CartesianController
+
+    @dataclasses.dataclass(frozen=True)
+    class LooseConfig:  # a plugin's stdlib dataclass: its values would go unchecked
+        gain: float = 1.0
+
+    class Loose(CartesianController):
+        config_class = LooseConfig
+
+    CONTROLLERS.add("test_loose", Loose)
+    try:
+        with pytest.raises(UserInputError, match="LooseConfig is not a settings class"):
+            make_controller("test_loose", gain="high")
+    finally:
+        CONTROLLERS.remove("test_loose")

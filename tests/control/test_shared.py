@@ -18,9 +18,9 @@ from hitl_study.control import (
     orientation_error,
     orientation_law,
 )
-from hitl_study.control.sources import FixedOrientation, OrientationSource
+from hitl_study.control.sources import FixedOrientation, HoldOrientation, OrientationSource
 from hitl_study.errors import UserInputError
-from hitl_study.registry import SOURCES
+from hitl_study.registry import CONTROLLERS, SOURCES
 from hitl_study.types import DeviceState
 
 K = 0.025 * 180.0 / math.pi  # the study code's 0.05/deg x 0.5 in rad/s per rad
@@ -210,3 +210,25 @@ def test_sources_by_name(state_at):
         SOURCES.remove("test_not_a_source")
     fixed = make_controller("shared_orientation", source="fixed", target_quaternion=[0, 0, 0, 1])
     np.testing.assert_allclose(fixed.source.matrix, np.eye(3))
+
+
+def test_every_shared_method_is_the_one_controller_with_its_own_source():
+    from hitl_study.control import PlanOrientation, PolicySource
+
+    sources = {name: type(make_controller(name).source) for name in
+               ("hitl_d", "hitl_hgd", "hitl_oracle", "shared_orientation")}
+    assert sources == {"hitl_d": PolicySource, "hitl_hgd": PolicySource,
+                       "hitl_oracle": PlanOrientation, "shared_orientation": HoldOrientation}
+    for name in sources:
+        assert type(make_controller(name)) is SharedOrientationController
+    assert make_controller("hitl_hgd").source.method == "hitl_hgd"
+    # a source type with settings of its own is its method's, not shared_orientation's
+    with pytest.raises(UserInputError, match="use the controller 'hitl_oracle'"):
+        make_controller("shared_orientation", source="hitl_oracle")
+    # the checkpoint is named, not looked up: no file is touched here
+    request = CONTROLLERS.get("hitl_hgd").checkpoint_request(make_controller("hitl_hgd").config,
+                                                             "unstack")
+    assert (request.method, request.path, request.key) == (
+        "hitl_hgd", "policies/hitl_hgd_unstack.pt", "policy_dir")
+    assert CONTROLLERS.get("hitl_oracle").checkpoint_request(
+        make_controller("hitl_oracle").config, "unstack") is None
