@@ -15,6 +15,7 @@ EXTRA_OF_MODULE = {
     "zarr": "policy",
     "fpsample": "policy",
     "pygame": "gamepad",
+    "ray": "ray",
 }
 
 
