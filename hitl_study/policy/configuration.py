@@ -10,38 +10,122 @@ is the model's only constructor argument and travels inside every checkpoint. Tw
     Same architecture and point counts, narrower: a UNet small enough that 10 DDIM steps plus the
     encoder take a few milliseconds on a 2-core CPU, so perception + inference fit a 30 Hz loop.
 
-Every dataclass validates itself in ``__post_init__``; errors are
-:class:`~hitl_study.errors.UserInputError` naming the field (``unet.down_dims``).
+Every config is a settings class (:mod:`hitl_study.settings`): a frozen pydantic dataclass with
+exact types, its bounds in the annotations and its cross-field rules in ``model_validator`` methods.
+Every error is a :class:`~hitl_study.errors.UserInputError` naming the dotted field
+(``unet.down_dims``), whether the config is built in Python or from a file.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
-from typing import ClassVar
+import inspect
+from collections.abc import Mapping
+from typing import Annotated, Any, ClassVar, Literal
+
+from pydantic import (
+    AfterValidator, BeforeValidator, Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt,
+    ValidationError, model_validator,
+)
+from pydantic_core import ArgsKwargs, InitErrorDetails, PydanticCustomError
 
 from hitl_study.errors import UserInputError
+from hitl_study.settings import setting, setting_fields, settings, settings_error
 
 HITL_D = "hitl_d"
 HITL_HGD = "hitl_hgd"
 PRESETS = ("thesis", "fast")
 DEFAULT_PRESET = "fast"
+#: How error messages name a field of a policy config.
+WHAT = "policy config"
 
 
-def _positive(value, name: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
-        raise UserInputError(f"must be a positive number (got {value!r})", key=name)
+def invalid(field: str, value: Any, message: str) -> ValidationError:
+    """A validation error of ``field`` (raise it in a ``model_validator``: the key names the field)."""
+    error = PydanticCustomError("value_error", "{reason}", {"reason": message})
+    details = InitErrorDetails(type=error, loc=(field,), input=value)
+    return ValidationError.from_exception_data(WHAT, [details])
 
 
-def _dims(value, name: str, *, allow_empty: bool = False) -> None:
-    if not isinstance(value, tuple) or (not value and not allow_empty):
-        raise UserInputError(f"must be a non-empty list of positive integers (got {value!r})", key=name)
-    for v in value:
-        if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-            raise UserInputError(f"must hold positive integers (got {value!r})", key=name)
+def _refuse_unknown(cls: type, values: Mapping[str, Any]) -> None:
+    known = setting_fields(cls)
+    for key in values:
+        if key not in known:
+            raise invalid(str(key), values[key], f"unknown key (known: {', '.join(sorted(known))})")
 
 
-@dataclass(frozen=True, kw_only=True)
+def _validate(instance: Any, values: Mapping[str, Any]) -> Any:
+    """Fill ``instance`` from ``values`` as pydantic's own ``__init__`` does (``ValidationError``)."""
+    _refuse_unknown(type(instance), values)
+    type(instance).__pydantic_validator__.validate_python(ArgsKwargs((), dict(values)),
+                                                          self_instance=instance)
+    return instance
+
+
+def policy_settings(cls: type) -> type:
+    """``@settings(kw_only=True)``, built directly or by :func:`dataclasses.replace` alike.
+
+    Constructing raises :class:`UserInputError` naming the dotted key: ``key_prefix`` (the field
+    a sub-config sits in: ``unet``) then the field.
+    """
+    cls = settings(cls, kw_only=True)
+
+    def __init__(self, **values: Any) -> None:
+        try:
+            _validate(self, values)
+        except ValidationError as exc:
+            error = settings_error(exc, WHAT, values, cls)
+            prefix = cls.key_prefix
+            if prefix and error.key:
+                key = f"{prefix}.{error.key}"
+                error = UserInputError(error.message.replace(repr(error.key), repr(key), 1), key=key)
+            raise error from None
+
+    __init__.__signature__ = inspect.signature(cls)  # type: ignore[attr-defined]
+    cls.__init__ = __init__
+    return cls
+
+
+def _sub_config(cls: type) -> Any:
+    """The type of a sub-config field: an instance of ``cls``, or a mapping of its fields (YAML)."""
+
+    def from_mapping(value: Any) -> Any:
+        if isinstance(value, cls):
+            return value
+        if not isinstance(value, Mapping):
+            raise ValueError(f"expected a mapping of {cls.__name__} fields")
+        return _validate(cls.__new__(cls), value)
+
+    return Annotated[cls, BeforeValidator(from_mapping)]
+
+
+def _odd(value: int) -> int:
+    if value % 2 != 1:
+        raise ValueError("expected an odd number")
+    return value
+
+
+#: A non-empty list of widths.
+Widths = Annotated[tuple[PositiveInt, ...], Field(min_length=1, strict=False)]
+#: An AdamW beta, in [0, 1).
+_Beta = Annotated[float, Field(ge=0, lt=1)]
+#: Three numbers x, y, z.
+Box = tuple[float, float, float]
+#: A rotation-simulation bound, degrees.
+_Degrees = Annotated[float, Field(ge=0, le=180)]
+
+
+def _unit(q: tuple[float, ...]) -> tuple[float, ...]:
+    if not 0.99 < sum(v * v for v in q) < 1.01:
+        raise ValueError("expected a unit quaternion [x, y, z, w]")
+    return q
+
+
+#: A unit quaternion x, y, z, w.
+_Quaternion = Annotated[tuple[float, float, float, float], AfterValidator(_unit)]
+
+
+@policy_settings
 class EncoderConfig:
     """Per-point MLP, max-pool over points, linear projection (DP3's PointNet encoder).
 
@@ -59,18 +143,16 @@ class EncoderConfig:
         LayerNorm after the projection.
     """
 
-    hidden_dims: tuple[int, ...]
-    out_dim: int
+    key_prefix: ClassVar[str] = "encoder"
+
+    hidden_dims: Widths
+    out_dim: PositiveInt
     layer_norm: bool = True
     activate_last: bool = True
     final_norm: bool = True
 
-    def __post_init__(self) -> None:
-        _dims(self.hidden_dims, "encoder.hidden_dims")
-        _dims((self.out_dim,), "encoder.out_dim")
 
-
-@dataclass(frozen=True, kw_only=True)
+@policy_settings
 class UNetConfig:
     """1-D conditional UNet with FiLM on every residual block (DP3's ``ConditionalUnet1D``).
 
@@ -94,51 +176,46 @@ class UNetConfig:
         the parameters (all taps) are kept, so checkpoints are interchangeable.
     """
 
-    down_dims: tuple[int, ...]
-    kernel_size: int = 5
-    n_groups: int = 8
-    blocks_per_level: int = 2
-    mid_blocks: int = 2
-    step_embed_dim: int = 128
+    key_prefix: ClassVar[str] = "unet"
+
+    down_dims: Widths
+    kernel_size: Annotated[PositiveInt, AfterValidator(_odd)] = 5
+    n_groups: PositiveInt = 8
+    blocks_per_level: PositiveInt = 2
+    mid_blocks: PositiveInt = 2
+    step_embed_dim: Annotated[PositiveInt, Field(multiple_of=2)] = 128
     centre_tap: bool = False
 
-    def __post_init__(self) -> None:
-        _dims(self.down_dims, "unet.down_dims")
-        if self.kernel_size % 2 != 1 or self.kernel_size < 1:
-            raise UserInputError(f"must be an odd positive integer (got {self.kernel_size!r})",
-                                 key="unet.kernel_size")
-        _dims((self.n_groups, self.blocks_per_level, self.mid_blocks, self.step_embed_dim), "unet")
-        if self.step_embed_dim % 2:
-            raise UserInputError("must be even", key="unet.step_embed_dim")
+    @model_validator(mode="after")
+    def _widths_fit_groups(self) -> UNetConfig:
         bad = [d for d in self.down_dims if d % self.n_groups]
         if bad:
-            raise UserInputError(f"widths {bad} are not multiples of n_groups={self.n_groups}",
-                                 key="unet.down_dims")
+            raise invalid("down_dims", self.down_dims,
+                          f"widths {bad} are not multiples of n_groups={self.n_groups}")
+        return self
 
 
-@dataclass(frozen=True, kw_only=True)
+@policy_settings
 class SchedulerConfig:
     """diffusers ``DDIMScheduler`` settings (docs/policy.md)."""
 
-    num_train_timesteps: int = 100
-    num_inference_steps: int = 10
-    beta_schedule: str = "squaredcos_cap_v2"
+    key_prefix: ClassVar[str] = "scheduler"
+
+    num_train_timesteps: PositiveInt = 100
+    num_inference_steps: PositiveInt = 10
+    beta_schedule: Literal["linear", "scaled_linear", "squaredcos_cap_v2"] = "squaredcos_cap_v2"
     clip_sample: bool = True
-    prediction_type: str = "sample"
+    prediction_type: Literal["sample", "epsilon", "v_prediction"] = "sample"
 
-    def __post_init__(self) -> None:
-        _dims((self.num_train_timesteps,), "scheduler.num_train_timesteps")
-        _dims((self.num_inference_steps,), "scheduler.num_inference_steps")
+    @model_validator(mode="after")
+    def _steps_fit(self) -> SchedulerConfig:
         if self.num_inference_steps > self.num_train_timesteps:
-            raise UserInputError("must not exceed num_train_timesteps", key="scheduler.num_inference_steps")
-        if self.beta_schedule not in ("linear", "scaled_linear", "squaredcos_cap_v2"):
-            raise UserInputError(f"unknown schedule {self.beta_schedule!r}", key="scheduler.beta_schedule")
-        if self.prediction_type not in ("sample", "epsilon", "v_prediction"):
-            raise UserInputError(f"unknown prediction type {self.prediction_type!r}",
-                                 key="scheduler.prediction_type")
+            raise invalid("num_inference_steps", self.num_inference_steps,
+                          f"must not exceed num_train_timesteps ({self.num_train_timesteps})")
+        return self
 
 
-@dataclass(frozen=True, kw_only=True)
+@policy_settings
 class TrainingConfig:
     """Optimiser, schedule, EMA and data settings (docs/policy.md).
 
@@ -158,33 +235,27 @@ class TrainingConfig:
         Optimiser steps between checkpoints written during training.
     """
 
-    steps: int = 3000
-    batch_size: int = 256
-    lr: float = 1e-4
-    betas: tuple[float, float] = (0.95, 0.999)
-    weight_decay: float = 1e-6
-    warmup_steps: int = 500
-    ema_power: float = 0.75
-    ema_max_decay: float = 0.9999
-    subsample_steps: int = 256
-    checkpoint_every: int = 500
+    key_prefix: ClassVar[str] = "training"
 
-    def __post_init__(self) -> None:
-        for name in ("steps", "batch_size", "subsample_steps", "checkpoint_every"):
-            _dims((getattr(self, name),), f"training.{name}")
-        _positive(self.lr, "training.lr")
-        if not isinstance(self.warmup_steps, int) or self.warmup_steps < 0:
-            raise UserInputError("must be a non-negative integer", key="training.warmup_steps")
-        if self.weight_decay < 0:
-            raise UserInputError("must be >= 0", key="training.weight_decay")
-        if len(self.betas) != 2 or not all(0 <= b < 1 for b in self.betas):
-            raise UserInputError(f"must be two numbers in [0, 1) (got {self.betas!r})", key="training.betas")
-        if not 0 < self.ema_max_decay < 1:
-            raise UserInputError("must be in (0, 1)", key="training.ema_max_decay")
-        _positive(self.ema_power, "training.ema_power")
+    steps: PositiveInt = 3000
+    batch_size: PositiveInt = 256
+    lr: PositiveFloat = 1e-4
+    betas: tuple[_Beta, _Beta] = setting((0.95, 0.999))
+    weight_decay: NonNegativeFloat = 1e-6
+    warmup_steps: NonNegativeInt = 500
+    ema_power: PositiveFloat = 0.75
+    ema_max_decay: Annotated[float, Field(gt=0, lt=1)] = 0.9999
+    subsample_steps: PositiveInt = 256
+    checkpoint_every: PositiveInt = 500
 
 
-@dataclass(frozen=True, kw_only=True)
+_Encoder = _sub_config(EncoderConfig)
+_UNet = _sub_config(UNetConfig)
+_Scheduler = _sub_config(SchedulerConfig)
+_Training = _sub_config(TrainingConfig)
+
+
+@policy_settings
 class PolicyConfig:
     """What both methods share; use :class:`HitlDConfig` or :class:`HitlHgdConfig`.
 
@@ -223,36 +294,25 @@ class PolicyConfig:
     euler_action: ClassVar[bool] = False  # the action is Euler angles (with a reference rotation)
     # observes prompt-segmented objects (their points and centroids), so it needs task_objects
     segments_by_prompt: ClassVar[bool] = False
+    key_prefix: ClassVar[str] = ""  # where a sub-config sits (``unet``): the start of its error keys
 
     preset: str = DEFAULT_PRESET
-    n_points: int = 1024
-    encoder: EncoderConfig
-    state_hidden_dim: int = 64
-    unet: UNetConfig
-    scheduler: SchedulerConfig = field(default_factory=SchedulerConfig)
-    training: TrainingConfig = field(default_factory=TrainingConfig)
+    n_points: PositiveInt = 1024
+    encoder: _Encoder
+    state_hidden_dim: PositiveInt = 64
+    unet: _UNet
+    scheduler: _Scheduler = SchedulerConfig()
+    training: _Training = TrainingConfig()
     seed: int = 0
-    fps_input_max: int | None = None
-    label_lead_s: float = 0.75
-    camera_size: tuple[int, int] | None = (320, 240)
+    fps_input_max: PositiveInt | None = None
+    label_lead_s: Annotated[float, Field(ge=0, le=10)] = 0.75
+    camera_size: tuple[PositiveInt, PositiveInt] | None = setting((320, 240))
 
-    def __post_init__(self) -> None:
-        _dims((self.n_points,), "n_points")
-        if isinstance(self.label_lead_s, bool) or not isinstance(self.label_lead_s, (int, float)) \
-                or not 0 <= self.label_lead_s <= 10:
-            raise UserInputError(f"must be a number of seconds in [0, 10] (got {self.label_lead_s!r})",
-                                 key="label_lead_s")
-        if self.camera_size is not None:
-            if not isinstance(self.camera_size, tuple) or len(self.camera_size) != 2:
-                raise UserInputError(f"must be [width, height] (got {self.camera_size!r})", key="camera_size")
-            _dims(self.camera_size, "camera_size")
-        if self.fps_input_max is not None:
-            _dims((self.fps_input_max,), "fps_input_max")
-            if self.fps_input_max < self.n_points:
-                raise UserInputError(f"must be >= n_points ({self.n_points})", key="fps_input_max")
-        _dims((self.state_hidden_dim,), "state_hidden_dim")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise UserInputError(f"must be an integer (got {self.seed!r})", key="seed")
+    @model_validator(mode="after")
+    def _fps_input_holds_the_points(self) -> PolicyConfig:
+        if self.fps_input_max is not None and self.fps_input_max < self.n_points:
+            raise invalid("fps_input_max", self.fps_input_max, f"must be >= n_points ({self.n_points})")
+        return self
 
     @property
     def augments_rotation(self) -> bool:
@@ -264,12 +324,7 @@ class PolicyConfig:
         return {"method": self.method, **dataclasses.asdict(self)}
 
 
-def _box(value, name: str) -> None:
-    if not isinstance(value, tuple) or len(value) != 3:
-        raise UserInputError(f"must be three numbers x, y, z (got {value!r})", key=name)
-
-
-@dataclass(frozen=True, kw_only=True)
+@policy_settings
 class HitlDConfig(PolicyConfig):
     """HITL-D: cropped colour cloud + end-effector xyz -> absolute orientation as Euler angles.
 
@@ -305,30 +360,25 @@ class HitlDConfig(PolicyConfig):
     action_dim: ClassVar[int] = 3
     euler_action: ClassVar[bool] = True
 
-    n_points: int = 2048
-    crop_min: tuple[float, float, float] = (0.1, -0.7, 0.005)
-    crop_max: tuple[float, float, float] = (1.1, 0.7, 0.8)
+    n_points: PositiveInt = 2048
+    crop_min: Box = setting((0.1, -0.7, 0.005))
+    crop_max: Box = setting((1.1, 0.7, 0.8))
     self_filter: bool = True
-    euler_reference: tuple[float, float, float, float] | None = None
+    euler_reference: _Quaternion | None = setting(None, sequence=True)
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.euler_reference is not None:
-            q = self.euler_reference
-            if not isinstance(q, tuple) or len(q) != 4 or not 0.99 < sum(v * v for v in q) < 1.01:
-                raise UserInputError(f"must be a unit quaternion [x, y, z, w] (got {q!r})",
-                                     key="euler_reference")
-        _box(self.crop_min, "crop_min")
-        _box(self.crop_max, "crop_max")
+    @model_validator(mode="after")
+    def _crop_is_a_box(self) -> HitlDConfig:
         if any(lo >= hi for lo, hi in zip(self.crop_min, self.crop_max)):
-            raise UserInputError("must be below crop_max on every axis", key="crop_min")
+            raise invalid("crop_min", self.crop_min, f"must be below crop_max {list(self.crop_max)} "
+                          "on every axis")
+        return self
 
     @property
     def state_dim(self) -> int:
         return 3
 
 
-@dataclass(frozen=True, kw_only=True)
+@policy_settings
 class HitlHgdConfig(PolicyConfig):
     """HITL-HGD: segmented xyz cloud + constraint vector -> 6-D rotation (columns).
 
@@ -354,33 +404,23 @@ class HitlHgdConfig(PolicyConfig):
     action_dim: ClassVar[int] = 6
     segments_by_prompt: ClassVar[bool] = True
 
-    n_points: int = 1024
-    task_objects: tuple[str, ...] = ()
+    n_points: PositiveInt = 1024
+    task_objects: tuple[Annotated[str, Field(min_length=1)], ...] = setting(())
     gripper_prompt: str = "gripper"
     forearm_prompt: str = "forearm_marker"
-    voxel_size: float = 0.005
-    voxel_shrink: float = 0.9
-    voxel_min_voxels: int = 15000
-    voxel_trigger_points: int = 20000
-    rotation_augmentation_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    voxel_size: PositiveFloat = 0.005
+    voxel_shrink: Annotated[float, Field(gt=0, lt=1)] = 0.9
+    voxel_min_voxels: PositiveInt = 15000
+    voxel_trigger_points: PositiveInt = 20000
+    rotation_augmentation_deg: tuple[_Degrees, _Degrees, _Degrees] = setting((0.0, 0.0, 0.0))
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if not isinstance(self.task_objects, tuple) or not all(
-            isinstance(p, str) and p for p in self.task_objects
-        ):
-            raise UserInputError(f"must be a list of prompt names (got {self.task_objects!r})",
-                                 key="task_objects")
+    @model_validator(mode="after")
+    def _objects_are_not_the_robot(self) -> HitlHgdConfig:
         clash = {self.gripper_prompt, self.forearm_prompt} & set(self.task_objects)
         if clash:
-            raise UserInputError(f"{sorted(clash)} is the gripper or forearm prompt", key="task_objects")
-        _positive(self.voxel_size, "voxel_size")
-        if not 0 < self.voxel_shrink < 1:
-            raise UserInputError("must be in (0, 1)", key="voxel_shrink")
-        _dims((self.voxel_min_voxels, self.voxel_trigger_points), "voxel_min_voxels")
-        _box(self.rotation_augmentation_deg, "rotation_augmentation_deg")
-        if any(not 0 <= a <= 180 for a in self.rotation_augmentation_deg):
-            raise UserInputError("must be in [0, 180] degrees", key="rotation_augmentation_deg")
+            raise invalid("task_objects", self.task_objects,
+                          f"{sorted(clash)} is the gripper or forearm prompt")
+        return self
 
     @property
     def state_dim(self) -> int:

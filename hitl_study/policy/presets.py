@@ -12,9 +12,7 @@ any field, nested sub-configs included::
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import typing
 from collections.abc import Callable
 from pathlib import Path
 
@@ -28,6 +26,7 @@ from hitl_study.policy.configuration import (
     HITL_D,
     HITL_HGD,
     PRESETS,
+    WHAT,
     EncoderConfig,
     HitlDConfig,
     HitlHgdConfig,
@@ -35,6 +34,7 @@ from hitl_study.policy.configuration import (
     TrainingConfig,
     UNetConfig,
 )
+from hitl_study.settings import build_settings
 
 
 def hitl_d_thesis() -> HitlDConfig:
@@ -112,18 +112,11 @@ def make_config(method: str, preset: str = DEFAULT_PRESET, **overrides) -> Polic
     if (method, preset) not in PRESET_FACTORIES:
         raise UserInputError(f"unknown preset {preset!r} (known: {', '.join(PRESETS)})", key="preset")
     base = PRESET_FACTORIES[(method, preset)]().to_dict()
-    return config_from_dict(_merge(base, _plain(overrides)))
-
-
-def _plain(value):
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
+    return config_from_dict(_merge(base, overrides))
 
 
 def _merge(base: dict, extra: dict) -> dict:
+    """``base`` with ``extra`` on top; a mapping onto a mapping (a sub-config) merges key by key."""
     out = dict(base)
     for key, value in extra.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
@@ -131,47 +124,6 @@ def _merge(base: dict, extra: dict) -> dict:
         else:
             out[key] = value
     return out
-
-
-def _coerce(value, hint, key: str):
-    args = typing.get_args(hint)
-    if type(None) in args:  # ``X | None``
-        if value is None:
-            return None
-        hint = next(a for a in args if a is not type(None))
-    origin = typing.get_origin(hint)
-    if dataclasses.is_dataclass(hint):
-        if not isinstance(value, dict):
-            raise UserInputError(f"must be a mapping (got {value!r})", key=key)
-        return _build(hint, value, key + ".")
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise UserInputError(f"must be a list (got {value!r})", key=key)
-        args = typing.get_args(hint)
-        item = args[0] if len(args) == 2 and args[1] is Ellipsis else None
-        if item is None and len(args) != len(value):
-            raise UserInputError(f"must have {len(args)} items (got {list(value)!r})", key=key)
-        return tuple(_coerce(v, item or args[i], f"{key}.{i}") for i, v in enumerate(value))
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise UserInputError(f"must be a number (got {value!r})", key=key)
-        return float(value)
-    if hint in (int, bool, str) and (not isinstance(value, hint) or (hint is int and isinstance(value, bool))):
-        raise UserInputError(f"must be {hint.__name__} (got {value!r})", key=key)
-    return value
-
-
-def _build(cls, data: dict, prefix: str = ""):
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise UserInputError(f"unknown key (known: {', '.join(sorted(names))})", key=prefix + unknown[0])
-    kwargs = {k: _coerce(v, hints[k], prefix + k) for k, v in data.items()}
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # a required field missing
-        raise UserInputError(str(exc), key=prefix.rstrip(".") or None) from None
 
 
 def config_from_dict(data: dict) -> PolicyConfig:
@@ -186,7 +138,7 @@ def config_from_dict(data: dict) -> PolicyConfig:
     method = data.pop("method", None)
     if method not in CONFIG_CLASSES:
         raise UserInputError(f"must be one of {', '.join(CONFIG_CLASSES)} (got {method!r})", key="method")
-    return _build(CONFIG_CLASSES[method], data)
+    return build_settings(CONFIG_CLASSES[method], data, WHAT)
 
 
 def load_config_file(path: str | Path) -> PolicyConfig:
