@@ -18,7 +18,8 @@ from pathlib import Path
 
 import yaml
 
-from hitl_study.config import read_yaml
+from hitl_study.config import _plain as plain
+from hitl_study.config import line_of, read_yaml
 from hitl_study.errors import UserInputError
 from hitl_study.policy.configuration import (
     CONFIG_CLASSES,
@@ -158,7 +159,7 @@ def load_config_file(path: str | Path) -> PolicyConfig:
         document = read_yaml(path)
     if not isinstance(document, dict):
         raise UserInputError("expected a mapping with a 'method' key", path=path)
-    data = _unlocate(document)
+    data = plain(document)
     method = data.get("method")
     preset = data.setdefault("preset", DEFAULT_PRESET)
     try:
@@ -169,26 +170,7 @@ def load_config_file(path: str | Path) -> PolicyConfig:
         base = PRESET_FACTORIES[(method, preset)]().to_dict()
         return config_from_dict(_merge(base, data))
     except UserInputError as exc:
-        raise UserInputError(exc.message, path=path, line=_line_of(document, exc.key), key=exc.key) from None
-
-
-def _unlocate(value):
-    if isinstance(value, dict):
-        return {k: _unlocate(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_unlocate(v) for v in value]
-    return value
-
-
-def _line_of(document, key: str | None) -> int | None:
-    node, line = document, getattr(document, "line", None)
-    for part in (key or "").split(".") if key else ():
-        lines = getattr(node, "lines", None)
-        part_key = int(part) if isinstance(node, list) and part.isdigit() else part
-        if lines is None or part_key not in lines:
-            break
-        line, node = lines[part_key], node[part_key]
-    return line
+        raise UserInputError(exc.message, path=path, line=line_of(document, exc.key), key=exc.key) from None
 
 
 def resolve_config(spec: str | Path) -> PolicyConfig:
