@@ -1,6 +1,8 @@
 """Policy configs: presets, validation that names the field, config files, round trips."""
 
+import dataclasses
 import json
+import pickle
 
 import pytest
 import torch
@@ -51,11 +53,36 @@ def test_thesis_unet_has_about_255m_parameters():
     (lambda: make_config("hitl_d", n_points="many"), "n_points"),
     (lambda: make_config("hitl_x"), "method"),
     (lambda: make_config("hitl_d", fps_input_max=100), "fps_input_max"),
+    (lambda: make_config("hitl_d", unet={"kernel_size": "5"}), "unet.kernel_size"),
+    (lambda: make_config("hitl_d", unet={"n_groups": 0}), "unet.n_groups"),
+    (lambda: make_config("hitl_d", training={"betas": [0.9]}), "training.betas"),
+    (lambda: make_config("hitl_d", training={"steps": True}), "training.steps"),
+    (lambda: make_config("hitl_d", scheduler={"num_inference_steps": 101}), "scheduler.num_inference_steps"),
+    (lambda: make_config("hitl_d", scheduler={"beta_schedule": "cubic"}), "scheduler.beta_schedule"),
+    (lambda: make_config("hitl_d", encoder=3), "encoder"),
+    (lambda: make_config("hitl_d", euler_reference=(1.0, 0.0, 0.0, 1.0)), "euler_reference"),
+    (lambda: make_config("hitl_d", camera_size=(320, 240, 3)), "camera_size"),
+    (lambda: make_config("hitl_hgd", voxel_shrink=1.0), "voxel_shrink"),
+    (lambda: make_config("hitl_hgd", task_objects=("",)), "task_objects"),
+    (lambda: dataclasses.replace(make_config("hitl_d"), n_points=0), "n_points"),
+    (lambda: dataclasses.replace(make_config("hitl_d").training, lr=0.0), "training.lr"),
 ])
 def test_validation_names_the_field(build, key):
     with pytest.raises(UserInputError) as info:
         build()
     assert info.value.key == key
+    assert key in info.value.message
+
+
+def test_configs_replace_pickle_and_take_lists():
+    config = make_config("hitl_hgd", task_objects=["cross"], training={"betas": [0.9, 0.99]})
+    assert config.task_objects == ("cross",) and config.training.betas == (0.9, 0.99)
+    assert pickle.loads(pickle.dumps(config)) == config
+    assert dataclasses.replace(config, seed=3).seed == 3
+    assert "rotation_augmentation_deg" in {f.name for f in dataclasses.fields(config)}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.seed = 1
+    assert make_config("hitl_d", unet=UNetConfig(down_dims=(64,))).unet.down_dims == (64,)
 
 
 def test_yaml_file_overrides_a_preset_and_errors_give_the_line(tmp_path):
@@ -70,6 +97,12 @@ def test_yaml_file_overrides_a_preset_and_errors_give_the_line(tmp_path):
     with pytest.raises(UserInputError) as info:
         resolve_config(bad)
     assert info.value.line == 3 and info.value.key == "unet.down_dims" and str(bad) in str(info.value)
+    assert "not multiples of n_groups=8" in str(info.value)
+    nested = tmp_path / "nested.yaml"
+    nested.write_text("method: hitl_d\ntraining:\n  steps: 10\n  nope: 1\n")
+    with pytest.raises(UserInputError, match="unknown key") as info:
+        resolve_config(nested)
+    assert (info.value.line, info.value.key) == (4, "training.nope")
     with pytest.raises(UserInputError, match="neither a preset"):
         resolve_config(tmp_path / "missing.yaml")
 
