@@ -11,11 +11,13 @@ YAML files themselves are pydantic models read by :func:`hitl_study.config.load_
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from collections.abc import Mapping
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import pydantic.dataclasses
-from pydantic import ConfigDict, Field, ValidationError
+from pydantic import BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic_core import ArgsKwargs, InitErrorDetails, PydanticCustomError
 
 from hitl_study.errors import UserInputError, echo
 
@@ -29,6 +31,12 @@ SETTINGS_CONFIG = ConfigDict(strict=True, allow_inf_nan=False, extra="forbid",
 def settings(cls: type[T] | None = None, /, *, kw_only: bool = False) -> Any:
     """Class decorator: ``cls`` as a frozen, validated pydantic dataclass.
 
+    Building one (directly, from :func:`build_settings` or by :func:`dataclasses.replace`) raises
+    :class:`UserInputError` for the first bad value, naming its dotted key: the class's
+    ``key_prefix`` (the field a nested settings class sits in, ``unet``), then the field. The
+    class's ``what`` names a field in messages (``"controller parameter"``). Both are optional
+    class attributes.
+
     Examples
     --------
     >>> @settings
@@ -36,17 +44,74 @@ def settings(cls: type[T] | None = None, /, *, kw_only: bool = False) -> Any:
     ...     gain: float = setting(1.0, "K, 1/s", ge=0.0)
     >>> Gains(gain=2).gain
     2.0
-    >>> build_settings(Gains, {"gain": -1}, "controller parameter")
+    >>> Gains(gain=-1)
     Traceback (most recent call last):
     ...
-    hitl_study.errors.UserInputError: gain: controller parameter 'gain' = -1: expected >= 0.0
+    hitl_study.errors.UserInputError: gain: setting 'gain' = -1: expected >= 0.0
     """
 
     def wrap(klass: type[T]) -> type[T]:
-        return pydantic.dataclasses.dataclass(frozen=True, config=SETTINGS_CONFIG,
-                                              kw_only=kw_only)(klass)
+        klass = pydantic.dataclasses.dataclass(frozen=True, config=SETTINGS_CONFIG,
+                                               kw_only=kw_only)(klass)
+
+        def __init__(self: Any, **values: Any) -> None:
+            try:
+                _fill(self, values)
+            except ValidationError as exc:
+                raise _prefixed(settings_error(exc, _what(klass), values, klass),
+                                getattr(klass, "key_prefix", "")) from None
+
+        __init__.__signature__ = inspect.signature(klass)  # type: ignore[attr-defined]
+        klass.__init__ = __init__  # type: ignore[misc]
+        return klass
 
     return wrap if cls is None else wrap(cls)
+
+
+def _what(cls: type) -> str:
+    return getattr(cls, "what", "setting")
+
+
+def _prefixed(error: UserInputError, prefix: str) -> UserInputError:
+    if not prefix or not error.key:
+        return error
+    key = f"{prefix}.{error.key}"
+    return UserInputError(error.message.replace(repr(error.key), repr(key), 1), key=key)
+
+
+def invalid(field: str, value: Any, message: str) -> ValidationError:
+    """The error to raise in a ``model_validator`` of a settings class: it names ``field``.
+
+    (A plain ``ValueError`` there would name only the whole object.)
+    """
+    error = PydanticCustomError("value_error", "{reason}", {"reason": message})
+    return ValidationError.from_exception_data(
+        "settings", [InitErrorDetails(type=error, loc=(field,), input=value)])
+
+
+def _fill(instance: Any, values: Mapping[str, Any]) -> Any:
+    """Validate ``values`` into ``instance`` as pydantic's own ``__init__`` does."""
+    known = setting_fields(type(instance))
+    for key in values:
+        if key not in known:
+            raise invalid(str(key), values[key], f"unknown key (known: {', '.join(sorted(known))})")
+    type(instance).__pydantic_validator__.validate_python(ArgsKwargs((), dict(values)),
+                                                          self_instance=instance)
+    return instance
+
+
+def nested(cls: type) -> Any:
+    """The annotation of a field holding settings class ``cls``: an instance, or a mapping of its
+    fields (YAML), whose errors keep their dotted key (``unet.down_dims``)."""
+
+    def from_mapping(value: Any) -> Any:
+        if isinstance(value, cls):
+            return value
+        if not isinstance(value, Mapping):
+            raise ValueError(f"expected a mapping of {cls.__name__} fields")
+        return _fill(cls.__new__(cls), value)
+
+    return Annotated[cls, BeforeValidator(from_mapping)]
 
 
 def setting(default: Any = dataclasses.MISSING, help: str = "", **bounds: Any) -> Any:
@@ -122,8 +187,22 @@ def settings_error(exc: ValidationError, what: str, values: Mapping[str, Any],
     if error["type"] == "missing" and not isinstance(error["loc"][-1], int):
         return UserInputError(f"{what} {key!r} is required", key=key)
     on_item = bool(error["loc"]) and isinstance(error["loc"][-1], int) and "input" in error
-    shown = error.get("input") if on_item or top not in values else values[top]
+    given = _given(values, loc)
+    shown = error.get("input") if on_item or given is _ABSENT else given
     return UserInputError(f"{what} {key!r} = {echo(_listed(shown))}: {expected}", key=key)
+
+
+_ABSENT = object()
+
+
+def _given(values: Mapping[str, Any], loc: list[str]) -> Any:
+    """The value given at the dotted path ``loc`` (``_ABSENT`` where the path leaves the values)."""
+    node: Any = values
+    for part in loc:
+        if not isinstance(node, Mapping) or part not in node:
+            return _ABSENT
+        node = node[part]
+    return node
 
 
 def _is_list(value: Any) -> bool:
@@ -145,7 +224,7 @@ def _expected_length(cls: type | None, top: str) -> int | None:
     return len(args)
 
 
-def build_settings(cls: type[T], values: Mapping[str, Any], what: str) -> T:
+def build_settings(cls: type[T], values: Mapping[str, Any], what: str | None = None) -> T:
     """``cls(**values)``, every problem a :class:`UserInputError` naming the key.
 
     Parameters
@@ -153,8 +232,8 @@ def build_settings(cls: type[T], values: Mapping[str, Any], what: str) -> T:
     cls : settings class
     values : mapping
         Field values (from YAML or keyword arguments); nested settings as mappings.
-    what : str
-        How messages name a field (``"controller parameter"``).
+    what : str, optional
+        How messages name a field (default: the class's ``what``).
 
     Raises
     ------
@@ -164,13 +243,16 @@ def build_settings(cls: type[T], values: Mapping[str, Any], what: str) -> T:
     known = setting_fields(cls)
     for key in values:
         if key not in known:
-            raise UserInputError(f"unknown {what} {echo(key)} (known: {', '.join(sorted(known))})",
-                                 key=str(key))
-    try:
+            raise UserInputError(
+                f"unknown {what or _what(cls)} {echo(key)} (known: {', '.join(sorted(known))})",
+                key=str(key))
+    if what is None:
         return cls(**values)
+    try:
+        return _fill(cls.__new__(cls), values)
     except ValidationError as exc:
         raise settings_error(exc, what, values, cls) from None
 
 
-__all__ = ["SETTINGS_CONFIG", "build_settings", "setting", "setting_default", "setting_fields",
-           "settings", "settings_error"]
+__all__ = ["SETTINGS_CONFIG", "build_settings", "invalid", "nested", "setting", "setting_default",
+           "setting_fields", "settings", "settings_error"]

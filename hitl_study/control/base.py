@@ -51,6 +51,7 @@ class ControllerConfig:
     ``UserInputError`` naming the parameter.
     """
 
+    what: ClassVar[str] = "controller parameter"  # how messages name a field
     linear_cap: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = setting(
         LINEAR_CAP, "m/s cap along base x, y, z")
     angular_cap: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = setting(

@@ -19,18 +19,13 @@ Every error is a :class:`~hitl_study.errors.UserInputError` naming the dotted fi
 from __future__ import annotations
 
 import dataclasses
-import inspect
-from collections.abc import Mapping
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import (
-    AfterValidator, BeforeValidator, Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt,
-    ValidationError, model_validator,
+    AfterValidator, Field, NonNegativeFloat, NonNegativeInt, PositiveFloat, PositiveInt, model_validator,
 )
-from pydantic_core import ArgsKwargs, InitErrorDetails, PydanticCustomError
 
-from hitl_study.errors import UserInputError
-from hitl_study.settings import setting, setting_fields, settings, settings_error
+from hitl_study.settings import invalid, nested, setting, settings
 
 HITL_D = "hitl_d"
 HITL_HGD = "hitl_hgd"
@@ -38,65 +33,6 @@ PRESETS = ("thesis", "fast")
 DEFAULT_PRESET = "fast"
 #: How error messages name a field of a policy config.
 WHAT = "policy config"
-
-
-def invalid(field: str, value: Any, message: str) -> ValidationError:
-    """A validation error of ``field`` (raise it in a ``model_validator``: the key names the field)."""
-    error = PydanticCustomError("value_error", "{reason}", {"reason": message})
-    details = InitErrorDetails(type=error, loc=(field,), input=value)
-    return ValidationError.from_exception_data(WHAT, [details])
-
-
-def _refuse_unknown(cls: type, values: Mapping[str, Any]) -> None:
-    known = setting_fields(cls)
-    for key in values:
-        if key not in known:
-            raise invalid(str(key), values[key], f"unknown key (known: {', '.join(sorted(known))})")
-
-
-def _validate(instance: Any, values: Mapping[str, Any]) -> Any:
-    """Fill ``instance`` from ``values`` as pydantic's own ``__init__`` does (``ValidationError``)."""
-    _refuse_unknown(type(instance), values)
-    type(instance).__pydantic_validator__.validate_python(ArgsKwargs((), dict(values)),
-                                                          self_instance=instance)
-    return instance
-
-
-def policy_settings(cls: type) -> type:
-    """``@settings(kw_only=True)``, built directly or by :func:`dataclasses.replace` alike.
-
-    Constructing raises :class:`UserInputError` naming the dotted key: ``key_prefix`` (the field
-    a sub-config sits in: ``unet``) then the field.
-    """
-    cls = settings(cls, kw_only=True)
-
-    def __init__(self, **values: Any) -> None:
-        try:
-            _validate(self, values)
-        except ValidationError as exc:
-            error = settings_error(exc, WHAT, values, cls)
-            prefix = cls.key_prefix
-            if prefix and error.key:
-                key = f"{prefix}.{error.key}"
-                error = UserInputError(error.message.replace(repr(error.key), repr(key), 1), key=key)
-            raise error from None
-
-    __init__.__signature__ = inspect.signature(cls)  # type: ignore[attr-defined]
-    cls.__init__ = __init__
-    return cls
-
-
-def _sub_config(cls: type) -> Any:
-    """The type of a sub-config field: an instance of ``cls``, or a mapping of its fields (YAML)."""
-
-    def from_mapping(value: Any) -> Any:
-        if isinstance(value, cls):
-            return value
-        if not isinstance(value, Mapping):
-            raise ValueError(f"expected a mapping of {cls.__name__} fields")
-        return _validate(cls.__new__(cls), value)
-
-    return Annotated[cls, BeforeValidator(from_mapping)]
 
 
 def _odd(value: int) -> int:
@@ -125,7 +61,7 @@ def _unit(q: tuple[float, ...]) -> tuple[float, ...]:
 _Quaternion = Annotated[tuple[float, float, float, float], AfterValidator(_unit)]
 
 
-@policy_settings
+@settings(kw_only=True)
 class EncoderConfig:
     """Per-point MLP, max-pool over points, linear projection (DP3's PointNet encoder).
 
@@ -143,6 +79,7 @@ class EncoderConfig:
         LayerNorm after the projection.
     """
 
+    what: ClassVar[str] = WHAT
     key_prefix: ClassVar[str] = "encoder"
 
     hidden_dims: Widths
@@ -152,7 +89,7 @@ class EncoderConfig:
     final_norm: bool = True
 
 
-@policy_settings
+@settings(kw_only=True)
 class UNetConfig:
     """1-D conditional UNet with FiLM on every residual block (DP3's ``ConditionalUnet1D``).
 
@@ -176,6 +113,7 @@ class UNetConfig:
         the parameters (all taps) are kept, so checkpoints are interchangeable.
     """
 
+    what: ClassVar[str] = WHAT
     key_prefix: ClassVar[str] = "unet"
 
     down_dims: Widths
@@ -195,10 +133,11 @@ class UNetConfig:
         return self
 
 
-@policy_settings
+@settings(kw_only=True)
 class SchedulerConfig:
     """diffusers ``DDIMScheduler`` settings (docs/policy.md)."""
 
+    what: ClassVar[str] = WHAT
     key_prefix: ClassVar[str] = "scheduler"
 
     num_train_timesteps: PositiveInt = 100
@@ -215,7 +154,7 @@ class SchedulerConfig:
         return self
 
 
-@policy_settings
+@settings(kw_only=True)
 class TrainingConfig:
     """Optimiser, schedule, EMA and data settings (docs/policy.md).
 
@@ -235,6 +174,7 @@ class TrainingConfig:
         Optimiser steps between checkpoints written during training.
     """
 
+    what: ClassVar[str] = WHAT
     key_prefix: ClassVar[str] = "training"
 
     steps: PositiveInt = 3000
@@ -249,13 +189,13 @@ class TrainingConfig:
     checkpoint_every: PositiveInt = 500
 
 
-_Encoder = _sub_config(EncoderConfig)
-_UNet = _sub_config(UNetConfig)
-_Scheduler = _sub_config(SchedulerConfig)
-_Training = _sub_config(TrainingConfig)
+_Encoder = nested(EncoderConfig)
+_UNet = nested(UNetConfig)
+_Scheduler = nested(SchedulerConfig)
+_Training = nested(TrainingConfig)
 
 
-@policy_settings
+@settings(kw_only=True)
 class PolicyConfig:
     """What both methods share; use :class:`HitlDConfig` or :class:`HitlHgdConfig`.
 
@@ -294,6 +234,7 @@ class PolicyConfig:
     euler_action: ClassVar[bool] = False  # the action is Euler angles (with a reference rotation)
     # observes prompt-segmented objects (their points and centroids), so it needs task_objects
     segments_by_prompt: ClassVar[bool] = False
+    what: ClassVar[str] = WHAT
     key_prefix: ClassVar[str] = ""  # where a sub-config sits (``unet``): the start of its error keys
 
     preset: str = DEFAULT_PRESET
@@ -324,7 +265,7 @@ class PolicyConfig:
         return {"method": self.method, **dataclasses.asdict(self)}
 
 
-@policy_settings
+@settings(kw_only=True)
 class HitlDConfig(PolicyConfig):
     """HITL-D: cropped colour cloud + end-effector xyz -> absolute orientation as Euler angles.
 
@@ -378,7 +319,7 @@ class HitlDConfig(PolicyConfig):
         return 3
 
 
-@policy_settings
+@settings(kw_only=True)
 class HitlHgdConfig(PolicyConfig):
     """HITL-HGD: segmented xyz cloud + constraint vector -> 6-D rotation (columns).
 
