@@ -4,6 +4,11 @@ Controllers only name the file they need (:class:`~hitl_study.types.CheckpointRe
 module finds it (an absolute path, else the current directory, then the repository), loads it and
 checks it holds the method's policy. :class:`PolicyCheckpoints` is what the study core is given
 to check a protocol and record each file's SHA-256 (docs/architecture.md, "Layers").
+
+A process loads each checkpoint once: policies are kept by the SHA-256 of their file, so a
+worker reuses one across blocks and participants, and a file rewritten in place is loaded again.
+Reuse is safe because a policy keeps no state between queries (each draws its noise from a
+generator seeded anew, :meth:`~hitl_study.policy.modeling.DiffusionPolicy.predict_batch`).
 """
 
 from __future__ import annotations
@@ -13,7 +18,11 @@ from typing import Any
 
 import hitl_study
 from hitl_study.errors import UserInputError
+from hitl_study.study.provenance import file_sha256
 from hitl_study.types import CheckpointRequest
+
+#: SHA-256 of a checkpoint file -> its loaded policy (this process's).
+_LOADED: dict[str, Any] = {}
 
 
 def candidate_paths(request: CheckpointRequest) -> list[Path]:
@@ -58,10 +67,13 @@ def load_checkpoint_policy(request: CheckpointRequest) -> Any:
     from hitl_study.policy.checkpoint import load_policy
 
     path = locate_checkpoint(request)
-    try:
-        policy = load_policy(path)
-    except UserInputError as exc:
-        raise UserInputError(exc.one_line(), key=request.key) from None
+    digest = file_sha256(path)
+    if digest not in _LOADED:
+        try:
+            _LOADED[digest] = load_policy(path)
+        except UserInputError as exc:
+            raise UserInputError(exc.one_line(), key=request.key) from None
+    policy = _LOADED[digest]
     if policy.config.method != request.method:
         raise UserInputError(f"{path}: a {policy.config.method} policy; {request.method} needs a "
                              f"{request.method} one", key=request.key)
