@@ -9,7 +9,7 @@ methods:
     label: Point-and-Go
   - controller: hitl_d
     label: HITL-D
-    params: {policy_hz: 3}    # policy queries per simulated second (the thesis system ran at ~3 Hz)
+    params: {policy_hz: 3}    # policy queries per simulated second (the default: the thesis system's ~3 Hz)
 tasks:
   - task: screwdriver
     label: Screwdriver

@@ -47,7 +47,8 @@ class PolicySourceConfig:
 
     checkpoint: str = setting("", "policy checkpoint; empty: <policy_dir>/<method>_<task>.pt")
     policy_dir: str = setting("policies", "folder of the default checkpoints (relative: cwd, then repo)")
-    policy_hz: float = setting(10.0, "policy queries per second of simulated time", gt=0.0, le=1000.0)
+    # the thesis system queried its policy at about 3 Hz (docs/policy.md)
+    policy_hz: float = setting(3.0, "policy queries per second of simulated time", gt=0.0, le=1000.0)
     threads: int = setting(1, "torch threads for inference (1 is fastest at batch 1)", ge=1, le=256)
 
 

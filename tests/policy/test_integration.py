@@ -138,8 +138,9 @@ def test_zero_input_holds_position_while_the_policy_rotates(checkpoint):
         assert moved <= 0.005, moved  # the arm rotates in place within 5 mm (docs/simulation.md)
         assert rotated > 2.0, rotated
         assert controller.mode_switches == 0
-        # queried every 3 ticks (30 Hz / 10 Hz), the held target's latency logged per tick
-        assert len(controller.source.query_latencies_s) == 100
+        # by default queried every 10 ticks (30 Hz / 3 Hz, the thesis' rate), the held target's
+        # latency logged per tick
+        assert len(controller.source.query_latencies_s) == 30
         assert len(controller.latencies_s) == 300 and np.isfinite(controller.latencies_s).all()
         # the target it steers to is the policy's prediction for the scene as it was at the last query
         assert np.median(controller.source.query_latencies_s) < 1.0
@@ -254,7 +255,7 @@ def test_hgd_policy_from_recorded_demonstrations_drives_hitl_hgd(recorded, tmp_p
         end = scene.robot_state()
         assert np.linalg.norm(end.ee_position - start.ee_position) <= 0.002
         assert controller.mode_switches == 0
-        assert len(controller.source.query_latencies_s) == 30
+        assert len(controller.source.query_latencies_s) == 9  # 90 ticks at 30 Hz / 3 Hz
         assert np.isfinite(controller.latencies_s).all() and all(controller.targets_used)
     finally:
         scene.close()
