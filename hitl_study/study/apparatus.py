@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -31,6 +31,55 @@ class Command(str, Enum):
     RESUME = "resume"
     ABORT = "abort"
     SKIP = "skip"  # ends familiarization early
+
+
+class StepKind(StrEnum):
+    """What a :class:`SessionStep` reports."""
+
+    FAMILIARIZATION = "familiarization"
+    TRIAL = "trial"
+    INTERRUPTED = "interrupted"
+
+
+@dataclass(frozen=True)
+class SessionStep:
+    """One step of a session as the runner reports it while it runs (a structured message:
+    parallel workers hand it to the driver as it is, and a console prints :meth:`line`).
+
+    Attributes
+    ----------
+    kind : StepKind
+    participant, method, task : str
+    block, trial : int
+        The block's position in the session and the trial's number in it (0: not a trial).
+    outcome : str
+        A trial's :class:`~hitl_study.types.TrialOutcome`.
+    sim_s, wall_s : float
+        Simulated and wall-clock seconds the step took (a trial: its completion time, resets
+        included; a familiarization: the practice). ``sim_s / wall_s`` is its real-time factor.
+    note : str
+        Why a session was interrupted.
+    """
+
+    kind: StepKind
+    participant: str
+    method: str = ""
+    task: str = ""
+    block: int = 0
+    trial: int = 0
+    outcome: str = ""
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+    note: str = ""
+
+    def line(self) -> str:
+        """The step as one line for a console."""
+        if self.kind == StepKind.TRIAL:
+            return (f"block {self.block} {self.method} x {self.task} trial {self.trial}: "
+                    f"{self.outcome} in {self.sim_s:.1f} s")
+        if self.kind == StepKind.FAMILIARIZATION:
+            return f"familiarization with {self.method}: {self.sim_s:g} s"
+        return f"session interrupted: {self.note}"
 
 
 @dataclass

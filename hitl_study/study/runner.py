@@ -20,6 +20,8 @@ from hitl_study.study.apparatus import (
     BlockExperience,
     CheckpointFiles,
     Command,
+    SessionStep,
+    StepKind,
     Experimenter,
     NoExperimenter,
     Respondent,
@@ -34,7 +36,7 @@ from hitl_study.study.store import SessionRow, Store
 from hitl_study.study.trial_loop import TrialLoop
 from hitl_study.types import EventKind, SessionStatus
 
-ProgressFn = Callable[[str], None]
+ProgressFn = Callable[[SessionStep], None]
 
 
 class SessionAbortedError(Exception):
@@ -256,7 +258,8 @@ def run_session(
     skip_familiarization : bool
         Skip every familiarization period (piloting).
     progress : callable, optional
-        Receives one line per step (block started, trial finished ...).
+        Receives a :class:`~hitl_study.study.apparatus.SessionStep` per familiarization, trial
+        and interruption, as it happens.
 
     Returns
     -------
@@ -264,7 +267,7 @@ def run_session(
         ``status`` is ``completed`` or ``interrupted``.
     """
     experimenter = experimenter or NoExperimenter()
-    say = progress or (lambda _line: None)
+    say = progress or (lambda _step: None)
     session, resumed = register(store, loaded, participant, resume=resume, synthetic=synthetic,
                                checkpoints=apparatus.checkpoints)
     run = _SessionRun(loaded, store, session, apparatus, respondent, experimenter,
@@ -274,7 +277,7 @@ def run_session(
             run.block(plan)
     except (SessionAbortedError, FormInterruptedError) as exc:
         store.set_session_status(session.id, SessionStatus.INTERRUPTED, note=str(exc))
-        say(f"session interrupted: {exc}")
+        say(SessionStep(StepKind.INTERRUPTED, participant, note=str(exc)))
         return SessionSummary(participant, SessionStatus.INTERRUPTED, resumed, run.trials_run,
                               session.method_order)
     except BaseException:
@@ -330,21 +333,26 @@ class _SessionRun:
         protocol = self.protocol
         seconds = 0.0
         if protocol.familiarization_s > 0 and not self.skip_familiarization:
-            self.say(f"familiarization with {plan.method} ({protocol.familiarization_s:g} s)")
+            started = time.monotonic()
             seconds = self.apparatus.familiarize(
                 protocol.familiarization_s, lambda: _familiarization_over(self.experimenter)
             )
+            self.say(SessionStep(StepKind.FAMILIARIZATION, self.session.participant, plan.method,
+                                 plan.task, plan.position, sim_s=seconds,
+                                 wall_s=time.monotonic() - started))
         self.store.add_event(self.session.id, EventKind.FAMILIARIZATION, block_id=block_id,
                              data={"method": plan.method, "seconds": seconds})
 
     def _trial(self, plan: BlockPlan, block_id: int, trial: int) -> None:
         """Run one trial of the block (see :func:`run_trial`) and report its result."""
         seed = self.protocol.trial_seed(plan.task, trial)
+        started = time.monotonic()
         result = run_trial(self.store, self.session, block_id, plan, trial, seed, self.protocol,
                            self.apparatus, self.experimenter)
         self.trials_run += 1
-        self.say(f"block {plan.position} {plan.method} x {plan.task} trial {trial}: "
-                 f"{result.outcome} in {result.completion_time_s:.1f} s")
+        self.say(SessionStep(StepKind.TRIAL, self.session.participant, plan.method, plan.task,
+                             plan.position, trial, str(result.outcome),
+                             sim_s=result.completion_time_s, wall_s=time.monotonic() - started))
 
     def _forms(self, plan: BlockPlan, block_id: int) -> None:
         """The after-block forms; after a method's last block, the after-method forms too."""

@@ -105,7 +105,8 @@ def run_participant(loaded: Any, data: Path, participant: str, input_: str, *,
         with Store(data) as store:
             return run_session(loaded, store, participant, apparatus, respondent, experimenter,
                                resume=resume, synthetic=input_ == "standin",
-                               skip_familiarization=skip_familiarization, progress=progress)
+                               skip_familiarization=skip_familiarization,
+                               progress=lambda step: progress(step.line()))
     finally:
         if experimenter is not None:
             experimenter.restore()

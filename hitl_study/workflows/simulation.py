@@ -60,7 +60,8 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
     seed : int
         Seeds the participant's draw together with the id (the same draw for every method).
     queue : queue-like, optional
-        Receives ``(participant, line)`` per progress line (trials finished ...).
+        Receives each :class:`~hitl_study.study.apparatus.SessionStep` as it happens (trials
+        finished ...): structured messages, not text.
 
     Returns
     -------
@@ -81,7 +82,7 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
     loaded = load_protocol(protocol_path)
     pseed = participant_seed(seed, participant)
     params = draw_participant(pseed)
-    say = (lambda line: queue.put((participant, line))) if queue is not None else None
+    say = queue.put if queue is not None else None
 
     def attempt() -> SimulatedSession:
         with Store(data_dir) as store:
@@ -112,6 +113,21 @@ def _total_trials(protocol_path: str | Path) -> int:
     return len(p.methods) * len(p.tasks) * p.trials_per_block
 
 
+class _Throughput:
+    """Simulated seconds finished across all workers, against the wall clock since the start."""
+
+    def __init__(self) -> None:
+        self.started = time.monotonic()
+        self.sim_s = 0.0
+
+    def add(self, step: Any) -> None:
+        self.sim_s += step.sim_s
+
+    def label(self) -> str:
+        wall = time.monotonic() - self.started
+        return f"{self.sim_s / wall:.1f}x real time" if self.sim_s > 0 and wall > 0 else ""
+
+
 def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants: int,
                    seed: int = 0, jobs: int = 1, show_progress: bool = True) -> list[SimulatedSession]:
     """Simulate ``participants`` sessions (``S01`` ..), ``jobs`` at a time, with a progress bar.
@@ -125,7 +141,8 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
     jobs : int
         Worker processes (1: run in this process).
     show_progress : bool
-        Show a rich progress bar of finished trials.
+        Show one rich progress bar of finished trials across all workers, with its ETA and the
+        real-time factor (simulated seconds finished per wall-clock second, all workers together).
 
     Returns
     -------
@@ -134,25 +151,36 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
     """
     from multiprocessing import Manager
 
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
+    from hitl_study.study.apparatus import StepKind
     from hitl_study.study.store import Store
 
     ids = participant_ids(participants)
     total = _total_trials(protocol_path) * len(ids)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
+               TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+               TextColumn("{task.fields[speed]}"))
     results: dict[str, SimulatedSession] = {}
+    throughput = _Throughput()
     with Progress(*columns, disable=not show_progress, transient=False) as progress, \
             Manager() as manager:
-        bar = progress.add_task("simulated trials", total=total)
+        bar = progress.add_task("simulated trials", total=total, speed="")
         queue = manager.Queue()
 
         def drain() -> None:
             while not queue.empty():
-                _, line = queue.get()
-                if ": " in line and " trial " in line:
-                    progress.advance(bar)
+                step = queue.get()
+                throughput.add(step)
+                progress.update(bar, advance=int(step.kind == StepKind.TRIAL),
+                                speed=throughput.label())
 
         Store(data_dir).close()  # create it here, once, before workers open it side by side
         if jobs <= 1:

@@ -173,3 +173,26 @@ def test_stores_opened_at_once_by_many_processes_are_created_once(tmp_path):
         data = str(tmp_path / f"d{attempt}")
         with ProcessPoolExecutor(4) as pool:
             assert list(pool.map(_open_store, [data] * 8)) == [1] * 8
+
+
+def test_progress_is_reported_as_structured_steps(protocol_file, tmp_path):
+    from hitl_study.study.apparatus import SessionStep, StepKind
+
+    loaded = load_protocol(protocol_file)
+    p = loaded.protocol
+    steps: list[SessionStep] = []
+    with Store(tmp_path / "data") as store:
+        run_session(loaded, store, "P01", StandInApparatus(), StandInRespondent(), synthetic=True,
+                    progress=steps.append)
+        trials = trials_table(store)
+    kinds = [s.kind for s in steps]
+    assert kinds.count(StepKind.TRIAL) == len(p.methods) * len(p.tasks) * p.trials_per_block
+    assert kinds.count(StepKind.FAMILIARIZATION) == (len(p.methods) if p.familiarization_s else 0)
+    reported = [s for s in steps if s.kind == StepKind.TRIAL]
+    assert all(s.participant == "P01" and s.wall_s >= 0 for s in reported)
+    # the same trials, outcomes and times as the store holds, in the order they were run
+    stored = trials.sort_values("started_at")
+    assert [(s.method, s.task, s.trial, s.outcome == "success") for s in reported] == list(zip(
+        stored["method"], stored["task"], stored["trial"], stored["success"].astype(bool)))
+    assert [s.sim_s for s in reported] == pytest.approx(list(stored["completion_time_s"]))
+    assert reported[0].line().startswith(f"block 1 {reported[0].method} x {reported[0].task} trial 1: ")
