@@ -27,7 +27,9 @@ def _callable(obj: Any) -> bool:
 
 
 def _controller_class(obj: Any) -> bool:
-    # duck-typed: this module sits below the controllers and cannot import their base class
+    # a Controller class, or a method composed of one (control.shared.SharedMethod): something
+    # with a settings class that builds a controller. Checked by attribute because this module
+    # sits below the controllers and cannot import their base class.
     return hasattr(obj, "config_class") and callable(obj)
 
 
