@@ -297,6 +297,10 @@ class SharedMethod:
     mode_names: ClassVar[tuple[str, ...]] = SharedOrientationController.mode_names
     has_assistance: ClassVar[bool] = True
 
+    def __post_init__(self) -> None:
+        # listed (``hitl-study controllers``) under the module that defines the method
+        object.__setattr__(self, "__module__", self.config_class.__module__)
+
     def _type(self, config: Any) -> Any:
         return source_type(self.source if self.source is not None else config.source)
 
