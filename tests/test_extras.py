@@ -30,6 +30,8 @@ EXTRA_MODULES = ("pybullet", "rtbdata", "torch", "diffusers", "zarr", "fpsample"
 @pytest.mark.parametrize("module, extra, argv", [
     ("pybullet", "sim", ["tasks", "preview", "unstack", "--out", "{tmp}/p.png"]),
     ("zarr", "policy", ["synthetic-demos", "{tmp}/demos.zarr"]),
+    ("ray", "ray", ["validate-participants", "--seeds", "1", "--tasks", "screwdriver",
+                    "--backend", "ray", "--out", "{tmp}/rows.json"]),
 ])
 def test_a_missing_extra_is_named_in_one_line(tmp_path, module, extra, argv):
     argv = [a.format(tmp=tmp_path) for a in argv]

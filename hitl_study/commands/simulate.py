@@ -49,6 +49,10 @@ def validate_participants(
     familiarization: float = typer.Option(
         60.0, "--familiarization", min=0.0, max=600.0,
         help="Practice with the method before each trial, s (0: none; the study's is 60)."),
+    backend: str = typer.Option("local", "--backend",
+                                help="Where the trials run: local (processes) or ray."),
+    address: str = typer.Option(None, "--address", help="A running Ray cluster (with --backend "
+                                "ray; default: start one here with --jobs CPUs)."),
     out: Path = typer.Option(None, "--out", help="Write the per-trial rows as JSON here."),
     report: Path = typer.Option(None, "--report", help="Write a calibration report (report.md, "
                                 "figures, data) against published human figures to this directory."),
@@ -57,7 +61,8 @@ def validate_participants(
     from hitl_study.workflows.validate import validate_participants as run_validation
 
     summary = run_validation(seeds, tasks.split(","), methods.split(","), timeout_s=timeout_s,
-                             jobs=jobs, out=out, report=report, familiarization_s=familiarization)
+                             jobs=jobs, out=out, report=report, familiarization_s=familiarization,
+                             backend=backend, address=address)
     table = Table(title=f"simulated participants, {seeds} seeds, {familiarization:g} s "
                   f"familiarization, timeout {timeout_s:g} s")
     for col in ("task", "method", "success_rate", "mean_time_s", "mean_switches", "mean_resets"):

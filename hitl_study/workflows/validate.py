@@ -9,7 +9,6 @@ trial measures a participant who has met the method, not one who is learning its
 from __future__ import annotations
 
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -102,30 +101,27 @@ def _add_timing(timing: dict, events: list) -> None:
             timing["corrections_s"].append(float(data["after_s"]))
 
 
-def _run(kwargs: dict) -> dict:
-    return run_simulated_trial(**kwargs)
-
-
 def validate(seeds: Iterable[int], tasks: Iterable[str], methods: Iterable[str],
-             timeout_s: float = 180.0, jobs: int = 1,
-             familiarization_s: float = 60.0) -> list[dict]:
-    """:func:`run_simulated_trial` for every seed x task x method (``jobs`` processes, progress bar).
+             timeout_s: float = 180.0, jobs: int = 1, familiarization_s: float = 60.0,
+             backend: str = "local", address: str | None = None) -> list[dict]:
+    """:func:`run_simulated_trial` for every seed x task x method, with a progress bar.
+
+    Each trial is a unit of :func:`~hitl_study.workflows.backends.run_units` (``jobs`` local
+    processes, or a Ray task each with ``backend="ray"``); the rows come back in the same order
+    whatever the backend.
 
     Returns
     -------
     list of dict
         One row per trial (keys of :func:`run_simulated_trial`).
     """
-    from rich.progress import track
+    from hitl_study.workflows.backends import run_units
 
-    jobs_list = [{"task": t, "method": m, "seed": s, "timeout_s": timeout_s,
-                  "familiarization_s": familiarization_s}
-                 for t in tasks for m in methods for s in seeds]
-    if jobs <= 1:
-        return [_run(a) for a in track(jobs_list, description="simulated trials")]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(track(pool.map(_run, jobs_list), total=len(jobs_list),
-                          description="simulated trials"))
+    units = [{"task": t, "method": m, "seed": s, "timeout_s": timeout_s,
+              "familiarization_s": familiarization_s}
+             for t in tasks for m in methods for s in seeds]
+    return run_units(run_simulated_trial, units, backend=backend, jobs=jobs, address=address,
+                     description="simulated trials")
 
 
 def summarize(rows: list[dict]) -> list[dict]:
@@ -149,8 +145,8 @@ def summarize(rows: list[dict]) -> list[dict]:
 
 def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[str], *,
                           timeout_s: float = 180.0, jobs: int = 1, out: Path | None = None,
-                          report: Path | None = None,
-                          familiarization_s: float = 60.0) -> list[dict]:
+                          report: Path | None = None, familiarization_s: float = 60.0,
+                          backend: str = "local", address: str | None = None) -> list[dict]:
     """``validate-participants``: run the trials, write the rows and the calibration report.
 
     Parameters
@@ -164,6 +160,8 @@ def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[st
         Parallel worker processes.
     familiarization_s : float
         Practice with the method before the trial, s (0: none).
+    backend, address : str
+        Where the trials run (:func:`~hitl_study.workflows.backends.run_units`).
     out : Path, optional
         Where the per-trial rows go as JSON.
     report : Path, optional
@@ -178,14 +176,17 @@ def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[st
     from hitl_study.atomic import (check_output_file, check_replaceable, replace_dir_atomically,
                                    write_json_atomic)
 
+    from hitl_study.workflows.backends import check_backend
+
     tasks, methods = list(tasks), list(methods)
     _check_names(tasks, methods)
+    check_backend(backend, address)
     if out is not None:  # found before the simulations, not after them
         check_output_file(out, "a JSON file")
     if report is not None:
         check_replaceable(report.absolute())
     rows = validate(range(seeds), tasks, methods, timeout_s=timeout_s, jobs=jobs,
-                    familiarization_s=familiarization_s)
+                    familiarization_s=familiarization_s, backend=backend, address=address)
     if out is not None:
         write_json_atomic(out, rows)
     if report is not None:
