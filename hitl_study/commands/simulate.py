@@ -20,6 +20,8 @@ def simulate(
     data: Path = typer.Option(..., "--data", help="Study data directory (created when missing)."),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Seed of the participants' draws."),
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
+    backend: str = typer.Option("local", "--backend", help="Where the sessions run: local "
+                                "(processes) or ray (a Ray instance started here with --jobs CPUs)."),
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
     from hitl_study.atomic import check_output_dir
@@ -27,10 +29,13 @@ def simulate(
     from hitl_study.workflows.checkpoints import PolicyCheckpoints
     from hitl_study.workflows.simulation import simulate_study
 
+    from hitl_study.workflows.backends import check_backend
+
+    check_backend(backend, None)
     check_output_dir(data)
     # bad input fails here, before any worker or store starts
     validate_protocol(protocol, checkpoints=PolicyCheckpoints())
-    sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs)
+    sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend)
     console = Console(stderr=True)
     for s in sessions:
         extra = " (resumed)" if s.resumed else ""

@@ -129,7 +129,8 @@ class _Throughput:
 
 
 def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants: int,
-                   seed: int = 0, jobs: int = 1, show_progress: bool = True) -> list[SimulatedSession]:
+                   seed: int = 0, jobs: int = 1, show_progress: bool = True,
+                   backend: str = "local") -> list[SimulatedSession]:
     """Simulate ``participants`` sessions (``S01`` ..), ``jobs`` at a time, with a progress bar.
 
     Parameters
@@ -139,18 +140,21 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
     seed : int
         Seed of the participants' draws.
     jobs : int
-        Worker processes (1: run in this process).
+        Worker processes, or the CPUs of the Ray instance started here (1, local: this process).
     show_progress : bool
         Show one rich progress bar of finished trials across all workers, with its ETA and the
         real-time factor (simulated seconds finished per wall-clock second, all workers together).
+    backend : {"local", "ray"}
+        Where the sessions run: this process or local worker processes, or one Ray task each on
+        a Ray instance started here. Either way each session writes to the study's store itself
+        (its own connection, as local workers do), so the workers share this machine's disk
+        (docs/scale_out.md).
 
     Returns
     -------
     list of SimulatedSession
         In participant order.
     """
-    from multiprocessing import Manager
-
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -162,50 +166,93 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
 
     from hitl_study.study.apparatus import StepKind
     from hitl_study.study.store import Store
+    from hitl_study.workflows.backends import check_backend
 
+    check_backend(backend, None)
     ids = participant_ids(participants)
     total = _total_trials(protocol_path) * len(ids)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
                TextColumn("{task.fields[speed]}"))
-    results: dict[str, SimulatedSession] = {}
     throughput = _Throughput()
-    with Progress(*columns, disable=not show_progress, transient=False) as progress, \
-            Manager() as manager:
+    with Progress(*columns, disable=not show_progress, transient=False) as progress:
         bar = progress.add_task("simulated trials", total=total, speed="")
-        queue = manager.Queue()
 
-        def drain() -> None:
-            while not queue.empty():
-                step = queue.get()
-                throughput.add(step)
-                progress.update(bar, advance=int(step.kind == StepKind.TRIAL),
-                                speed=throughput.label())
+        def show(step: Any) -> None:
+            throughput.add(step)
+            progress.update(bar, advance=int(step.kind == StepKind.TRIAL), speed=throughput.label())
 
         Store(data_dir).close()  # create it here, once, before workers open it side by side
-        if jobs <= 1:
-            for pid in ids:
-                results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, queue)
-                drain()
-        else:
-            _simulate_in_pool(protocol_path, data_dir, ids, seed, jobs, queue, drain, results)
-        drain()
+        run = _RUNNERS["ray" if backend == "ray" else "here" if jobs <= 1 else "pool"]
+        results = run(str(protocol_path), str(data_dir), ids, seed, jobs, show)
         progress.update(bar, completed=total)
     return [results[pid] for pid in ids]
 
 
-def _simulate_in_pool(protocol_path: str | Path, data_dir: str | Path, ids: list[str], seed: int,
-                      jobs: int, queue: Any, drain: Callable[[], None],
-                      results: dict[str, SimulatedSession]) -> None:
-    """Run the sessions in ``jobs`` worker processes into ``results``, draining the queue."""
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(simulate_participant, str(protocol_path), str(data_dir),
-                               pid, seed, queue): pid for pid in ids}
+def _drain(queue: Any, show: Callable[[Any], None]) -> None:
+    while not queue.empty():
+        show(queue.get())
+
+
+def _simulate_here(protocol_path: str, data_dir: str, ids: list[str], seed: int, jobs: int,
+                   show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
+    """The sessions one after the other in this process."""
+    import queue as queues
+
+    steps: queues.SimpleQueue = queues.SimpleQueue()
+    results = {}
+    for pid in ids:
+        results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, steps)
+        _drain(steps, show)
+    return results
+
+
+def _simulate_in_pool(protocol_path: str, data_dir: str, ids: list[str], seed: int, jobs: int,
+                      show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
+    """The sessions in ``jobs`` worker processes, their steps shown as they come."""
+    from multiprocessing import Manager
+
+    results = {}
+    with Manager() as manager, ProcessPoolExecutor(max_workers=jobs) as pool:
+        steps = manager.Queue()
+        futures = {pool.submit(simulate_participant, protocol_path, data_dir, pid, seed,
+                               steps): pid for pid in ids}
         pending = set(futures)
         while pending:
             done = {f for f in pending if f.done()}
             for future in done:
                 results[futures[future]] = future.result()
             pending -= done
-            drain()
+            _drain(steps, show)
             time.sleep(0.2)
+        _drain(steps, show)
+    return results
+
+
+def _simulate_on_ray(protocol_path: str, data_dir: str, ids: list[str], seed: int, jobs: int,
+                     show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
+    """Each session a Ray task on a Ray instance started here with ``jobs`` CPUs."""
+    import ray
+    from ray.util.queue import Queue
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+    try:
+        steps = Queue()
+        remote = ray.remote(num_cpus=1)(simulate_participant)
+        refs = {remote.remote(protocol_path, data_dir, pid, seed, steps): pid for pid in ids}
+        results, pending = {}, list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
+            for ref in done:
+                results[refs[ref]] = ray.get(ref)
+            _drain(steps, show)
+        _drain(steps, show)
+        return results
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+_RUNNERS = {"here": _simulate_here, "pool": _simulate_in_pool, "ray": _simulate_on_ray}
