@@ -10,6 +10,8 @@ from __future__ import annotations
 EXTRA_OF_MODULE = {
     "pybullet": "sim",
     "rtbdata": "sim",
+    "trimesh": "sim",
+    "fast_simplification": "sim",
     "torch": "policy",
     "diffusers": "policy",
     "zarr": "policy",

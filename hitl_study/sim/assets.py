@@ -4,7 +4,9 @@ rtb-data 1.1.0 ships the Kinova Gen3 meshes as lowercase ``7dof/meshes/*.STL`` f
 ``GEN3_URDF_V12.urdf`` names ``package://kortex_description/arms/gen3/meshes/<CamelCase>.STL`` files
 that do not exist in the wheel. :func:`robot_urdf_path` rewrites those names to absolute paths of the
 installed files and appends a parallel two-finger gripper (Robotiq 2F-85-like, 85 mm stroke), a tool
-centre point link and a small "forearm marker" band behind the gripper, then caches the result.
+centre point link and a small "forearm marker" band behind the gripper, then caches the result. The
+visual meshes are the decimated copies of :mod:`hitl_study.sim.meshes` unless the full ones are
+asked for; the collision meshes are always rtb-data's own.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import re
 import tempfile
 from importlib import resources
 from pathlib import Path
+
+from hitl_study.sim import meshes
 
 # URDF mesh stem -> file in rtbdata/xacro/kortex_description/arms/gen3/7dof/meshes/
 MESH_FILES = {
@@ -138,13 +142,29 @@ def gripper_urdf_fragment() -> str:
     return "".join(parts)
 
 
-def fixed_gen3_urdf_text(with_gripper: bool = True) -> str:
+def _visual_meshes(text: str, arm_meshes: str) -> str:
+    """Point each ``<visual>`` mesh at its decimated copy (``arm_meshes="decimated"``)."""
+    if meshes.check_arm_meshes(arm_meshes) == "full":
+        return text
+
+    def visual(block: re.Match) -> str:
+        return re.sub(r'filename="([^"]+\.STL)"',
+                      lambda m: f'filename="{meshes.decimated_mesh_path(Path(m.group(1)))}"',
+                      block.group(0))
+
+    return re.sub(r"<visual>.*?</visual>", visual, text, flags=re.S)
+
+
+def fixed_gen3_urdf_text(with_gripper: bool = True, arm_meshes: str = meshes.DEFAULT_ARM_MESHES) -> str:
     """The Gen3 URDF text with absolute mesh paths (and the gripper appended).
 
     Parameters
     ----------
     with_gripper : bool
         Append :func:`gripper_urdf_fragment`.
+    arm_meshes : {"decimated", "full"}
+        Visual meshes: the decimated copies (generated on first use) or rtb-data's. Collision
+        meshes are rtb-data's either way.
 
     Returns
     -------
@@ -159,6 +179,7 @@ def fixed_gen3_urdf_text(with_gripper: bool = True) -> str:
         return f'filename="{folder / "meshes" / MESH_FILES[stem]}"'
 
     text = re.sub(r'filename="package://[^"]*/([A-Za-z0-9_]+)\.STL"', replace, text)
+    text = _visual_meshes(text, arm_meshes)
     # The URDF's EndEffector_Link has no inertial block; PyBullet would warn and give it 1 kg.
     text = text.replace(
         '<link name="EndEffector_Link" />',
@@ -170,24 +191,27 @@ def fixed_gen3_urdf_text(with_gripper: bool = True) -> str:
     return text
 
 
-def robot_urdf_path(with_gripper: bool = True) -> Path:
+def robot_urdf_path(with_gripper: bool = True, arm_meshes: str = meshes.DEFAULT_ARM_MESHES) -> Path:
     """Write (once) and return the fixed URDF in a cache folder keyed by its content.
 
     Parameters
     ----------
     with_gripper : bool
         Include the gripper, TCP and marker links.
+    arm_meshes : {"decimated", "full"}
+        See :func:`fixed_gen3_urdf_text`.
 
     Returns
     -------
     Path
         A URDF file PyBullet can load.
     """
-    text = fixed_gen3_urdf_text(with_gripper)
+    text = fixed_gen3_urdf_text(with_gripper, arm_meshes)
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     cache = Path(tempfile.gettempdir()) / "hitl_study_urdf"
     cache.mkdir(parents=True, exist_ok=True)
-    path = cache / f"gen3_{'gripper' if with_gripper else 'arm'}_{digest}.urdf"
+    kind = "gripper" if with_gripper else "arm"
+    path = cache / f"gen3_{kind}_{arm_meshes}_{digest}.urdf"
     if not path.exists():
         tmp = path.with_suffix(f".{digest}.tmp")
         tmp.write_text(text)

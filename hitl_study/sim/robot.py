@@ -14,6 +14,7 @@ import numpy as np
 import pybullet as p
 
 from hitl_study.sim import assets, quaternions
+from hitl_study.sim.meshes import DEFAULT_ARM_MESHES
 from hitl_study.sim.robot_limits import IKGains, SpeedLimits
 from hitl_study.types import RobotState, TwistCommand
 
@@ -51,6 +52,9 @@ class Gen3:
     grasp_constraint : bool
         Attach an object with a fixed constraint when both fingers touch it while closing (see
         docs/simulation.md); False relies on friction alone.
+    arm_meshes : {"decimated", "full"}
+        Visual meshes of the arm (:mod:`hitl_study.sim.meshes`); the collision meshes are the full
+        ones either way.
 
     Notes
     -----
@@ -65,15 +69,17 @@ class Gen3:
         limits: SpeedLimits | None = None,
         gains: IKGains | None = None,
         grasp_constraint: bool = True,
+        arm_meshes: str = DEFAULT_ARM_MESHES,
     ) -> None:
         self.client = client
         self.dt = 1.0 / control_hz
         self.limits = limits or SpeedLimits()
         self.gains = gains or IKGains()
         self.grasp_constraint = grasp_constraint
+        self.arm_meshes = arm_meshes
         flags = p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES
         self.body = p.loadURDF(
-            str(assets.robot_urdf_path()), useFixedBase=True, flags=flags, physicsClientId=client
+            str(assets.robot_urdf_path(arm_meshes=arm_meshes)), useFixedBase=True, flags=flags, physicsClientId=client
         )
         self._links: dict[str, int] = {}
         self.arm_joints: list[int] = []

@@ -9,6 +9,7 @@ import numpy as np
 from hitl_study.errors import UserInputError
 from hitl_study.registry import TASKS
 from hitl_study.sim.camera import Camera, CameraConfig, Frame, PointCloud
+from hitl_study.sim.meshes import ARM_MESHES, DEFAULT_ARM_MESHES
 from hitl_study.sim.tasks.base import REGIONS, Task, TaskStatus
 from hitl_study.sim.world import World
 from hitl_study.types import Phase, RobotState, TwistCommand
@@ -41,6 +42,10 @@ class TaskScene:
         Keyword arguments of the task class (``reset_on_drop``, ``orientation_tolerance_deg`` ...).
     camera : CameraConfig, optional
         The fixed RGB-D camera.
+    arm_meshes : {"decimated", "full"}
+        Visual meshes of the arm. Decimated by default, in recording and at run time alike, so
+        training and run-time observations see the same arm; ``"full"`` draws rtb-data's meshes
+        (docs/simulation.md, "Decimated arm meshes").
 
     Examples
     --------
@@ -58,17 +63,23 @@ class TaskScene:
         physics_hz: float = 240.0,
         task_params: dict | None = None,
         camera: CameraConfig | None = None,
+        arm_meshes: str = DEFAULT_ARM_MESHES,
     ) -> None:
         if task not in TASKS:
             raise UserInputError(f"unknown task {task!r}; expected one of {', '.join(TASKS.names())}")
         if region not in REGIONS:
             raise UserInputError(f"unknown region {region!r}; expected one of {', '.join(REGIONS)}")
+        if arm_meshes not in ARM_MESHES:
+            raise UserInputError(
+                f"unknown arm_meshes {arm_meshes!r}; expected one of {', '.join(ARM_MESHES)}")
         try:
             self.task: Task = TASKS.get(task)(**(task_params or {}))
-            self.world = World(gui=gui, control_hz=control_hz, physics_hz=physics_hz)
+            self.world = World(gui=gui, control_hz=control_hz, physics_hz=physics_hz,
+                               arm_meshes=arm_meshes)
         except (TypeError, ValueError) as exc:
             raise UserInputError(f"task {task!r}: {exc}") from None
         self.task_name = task
+        self.arm_meshes = arm_meshes
         self.region = region
         self.seed = seed
         self.camera = Camera(self.world.client, camera)

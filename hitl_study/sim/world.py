@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as p
 
+from hitl_study.sim.meshes import DEFAULT_ARM_MESHES, check_arm_meshes
 from hitl_study.sim.robot import Gen3
 
 TABLE_SIZE = (1.4, 1.4, 0.05)  # x, y, thickness
@@ -36,11 +37,15 @@ class World:
         Open the PyBullet window instead of headless DIRECT mode.
     control_hz, physics_hz : float
         Control tick rate and physics rate; ``physics_hz / control_hz`` physics steps per tick.
+    arm_meshes : {"decimated", "full"}
+        Visual meshes of the arm: decimated (the default, :mod:`hitl_study.sim.meshes`) or
+        rtb-data's full ones. Collision geometry is the same either way.
     """
 
     gui: bool = False
     control_hz: float = 30.0
     physics_hz: float = 240.0
+    arm_meshes: str = DEFAULT_ARM_MESHES
     client: int = field(init=False)
     robot: Gen3 = field(init=False)
     table: int = field(init=False)
@@ -56,6 +61,7 @@ class World:
                 f"physics_hz ({self.physics_hz}) must be a positive multiple of control_hz "
                 f"({self.control_hz})"
             )
+        check_arm_meshes(self.arm_meshes)
         self.substeps = int(round(ratio))
         self.client = p.connect(p.GUI if self.gui else p.DIRECT)
         self._populate()
@@ -87,7 +93,7 @@ class World:
             0, col, vis, [TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], -half[2]], physicsClientId=c
         )
         p.changeDynamics(self.table, -1, lateralFriction=0.8, physicsClientId=c)
-        self.robot = Gen3(c, control_hz=self.control_hz)
+        self.robot = Gen3(c, control_hz=self.control_hz, arm_meshes=self.arm_meshes)
         r = self.robot
         self.prompts["gripper"] = [SegmentTarget(r.body, tuple(r.gripper_links))]
         self.prompts["forearm marker"] = [SegmentTarget(r.body, (r.marker_link,))]

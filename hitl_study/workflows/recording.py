@@ -42,6 +42,7 @@ from hitl_study.operators.demonstrator import record_episode
 from hitl_study.policy.dataset import DemonstrationEpisode, write_demonstrations
 from hitl_study.policy.keys import ROBOT_PROMPT
 from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
+from hitl_study.sim.meshes import DEFAULT_ARM_MESHES
 from hitl_study.sim.scene import TaskScene
 # the gamepad source; drive_with_device is also imported from here, as before it moved
 from hitl_study.workflows.gamepad_driving import drive_with_device, open_gamepad
@@ -359,6 +360,7 @@ def _write_dataset(plan: _Plan, result: RecordingResult, kept: list[_Capture], a
         "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
         "ticks": [e.ticks for e in result.episodes], "rejected": result.rejected,
         "camera": {"width": plan.camera.width, "height": plan.camera.height},
+        "arm_meshes": DEFAULT_ARM_MESHES,  # the arm the frames were rendered with (TaskScene's default)
         "control_hz": control_hz, "layouts": None if layouts is None else [int(v) for v in layouts],
         "table_rows": "left out",
     }
