@@ -1,4 +1,5 @@
-"""Speed figures of the simulation: control ticks per second, with and without the camera, and FPS."""
+"""Speed figures of the simulation: control ticks per second, with and without the camera, FPS, and
+the observation (cloud + labels) with the full and the decimated arm meshes side by side."""
 
 from __future__ import annotations
 
@@ -8,8 +9,11 @@ import numpy as np
 from rich.progress import Progress
 
 from hitl_study.perception import farthest_point_sample, farthest_point_sample_numpy
-from hitl_study.sim.camera import CameraConfig
+from hitl_study.sim import meshes
+from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
 from hitl_study.sim.scene import TaskScene
+
+OBSERVATION_GOAL_RATIO = 3.0  # issue 15: the observation at least 3x faster than the full-mesh path
 from hitl_study.types import TwistCommand
 
 
@@ -47,6 +51,66 @@ def control_rate(ticks: int, camera: CameraConfig | None = None, camera_hz: floa
         return out
 
 
+def _observe(scene: TaskScene) -> int:
+    """One observation as the policies take it: the base-frame cloud and a label per point."""
+    cloud = scene.point_cloud(in_base=True)
+    labels = np.zeros(len(cloud), dtype=np.int64)
+    for i, prompt in enumerate(scene.prompts(), start=1):
+        labels[scene.prompt_mask(cloud, prompt)] = i
+    return len(cloud)
+
+
+def _arm_triangles(scene: TaskScene) -> int:
+    import pybullet as p
+
+    rows = p.getVisualShapeData(scene.world.robot.body, physicsClientId=scene.world.client)
+    return sum(meshes.triangle_count(row[4].decode()) for row in rows
+               if row[4].decode().lower().endswith(".stl"))
+
+
+def observation_compare(frames: int = 60, task: str = "screwdriver",
+                        camera: CameraConfig = STUDY_CAMERA) -> dict:
+    """Per-frame observation time (render, cloud, labels) with the full and the decimated arm meshes.
+
+    Both scenes take the same commands and are observed in alternating order after every second
+    tick, so load on the machine falls on both alike.
+
+    Returns
+    -------
+    dict
+        task, width, height, frames; per path (``full``, ``decimated``): arm_triangles,
+        median_ms, mean_ms, min_ms, mean_points; ``speedup`` (full median / decimated median),
+        ``goal_speedup`` and ``meets_goal``.
+    """
+    scenes = {kind: TaskScene(task, seed=0, camera=camera, arm_meshes=kind) for kind in ("full", "decimated")}
+    times: dict[str, list[float]] = {kind: [] for kind in scenes}
+    points: dict[str, list[int]] = {kind: [] for kind in scenes}
+    try:
+        for k in range(frames + 1):
+            order = list(scenes) if k % 2 == 0 else list(scenes)[::-1]
+            for kind in order:
+                for j in range(2):
+                    scenes[kind].step(_wiggle(2 * k + j))
+                start = time.perf_counter()
+                n = _observe(scenes[kind])
+                if k:  # the first is a warm-up
+                    times[kind].append(time.perf_counter() - start)
+                    points[kind].append(n)
+        out: dict = {"task": task, "width": camera.width, "height": camera.height, "frames": frames}
+        for kind, scene in scenes.items():
+            ms = np.asarray(times[kind]) * 1e3
+            out[kind] = {"arm_triangles": _arm_triangles(scene), "median_ms": round(float(np.median(ms)), 2),
+                         "mean_ms": round(float(ms.mean()), 2), "min_ms": round(float(ms.min()), 2),
+                         "mean_points": int(np.mean(points[kind]))}
+    finally:
+        for scene in scenes.values():
+            scene.close()
+    ratio = out["full"]["median_ms"] / out["decimated"]["median_ms"]
+    out.update(speedup=round(ratio, 2), goal_speedup=OBSERVATION_GOAL_RATIO,
+               meets_goal=bool(ratio >= OBSERVATION_GOAL_RATIO))
+    return out
+
+
 def fps_compare(n_points: int = 50_000, n_samples: int = 1024, repeats: int = 3) -> dict:
     """fpsample (bucket KD-line) against the NumPy reference on the same random cloud.
 
@@ -69,25 +133,30 @@ def fps_compare(n_points: int = 50_000, n_samples: int = 1024, repeats: int = 3)
 
 
 def run_benchmarks(quick: bool = False) -> dict:
-    """All simulation figures (goals: >= 50x real time headless, >= 3x with a 10 Hz point cloud).
+    """All simulation figures (goals: >= 50x real time headless, >= 3x with a 10 Hz point cloud,
+    the observation >= 3x faster with the decimated arm than with the full one).
 
     Returns
     -------
     dict
-        headless, camera_320x240_10hz, camera_160x120_10hz (see :func:`control_rate`) and
-        fps_50k_to_1024 (see :func:`fps_compare`), plus goals.
+        headless, camera_320x240_10hz, camera_160x120_10hz (see :func:`control_rate`),
+        observation_full_vs_decimated (see :func:`observation_compare`) and fps_50k_to_1024 (see
+        :func:`fps_compare`), plus goals.
     """
     ticks = 150 if quick else 900
     cam_ticks = 60 if quick else 300
-    results: dict = {"goals": {"headless_real_time_factor": 50, "camera_real_time_factor": 3}}
+    results: dict = {"goals": {"headless_real_time_factor": 50, "camera_real_time_factor": 3,
+                               "observation_speedup": OBSERVATION_GOAL_RATIO}}
     with Progress(transient=True) as progress:
-        job = progress.add_task("sim bench", total=4)
+        job = progress.add_task("sim bench", total=5)
         results["headless"] = control_rate(ticks)
         progress.advance(job)
         for w, h in ((320, 240), (160, 120)):
             results[f"camera_{w}x{h}_10hz"] = control_rate(
                 cam_ticks, CameraConfig(width=w, height=h), camera_hz=10.0)
             progress.advance(job)
+        results["observation_full_vs_decimated"] = observation_compare(frames=20 if quick else 120)
+        progress.advance(job)
         results["fps_50k_to_1024"] = fps_compare(repeats=1 if quick else 3)
         progress.advance(job)
     return results

@@ -158,3 +158,15 @@ def test_decimated_meshes_are_cached_by_source_hash(tmp_path, monkeypatch):
 def test_unknown_arm_meshes_is_refused():
     with pytest.raises(UserInputError, match="arm_meshes"):
         TaskScene("unstack", arm_meshes="coarse")
+
+
+def test_bench_reports_both_paths_side_by_side():
+    from hitl_study.sim.bench import observation_compare
+
+    out = observation_compare(frames=4)
+    assert out["full"]["arm_triangles"] == 86_948
+    assert out["decimated"]["arm_triangles"] < 0.2 * 86_948
+    assert out["full"]["mean_points"] > 10_000 and out["decimated"]["mean_points"] > 10_000
+    assert out["speedup"] == pytest.approx(out["full"]["median_ms"] / out["decimated"]["median_ms"], abs=0.01)
+    assert out["speedup"] > 1.0  # measured ~2.6x; only the direction is safe under a loaded machine
+    assert out["meets_goal"] == (out["speedup"] >= out["goal_speedup"])
