@@ -22,6 +22,7 @@ which leaves 14,594 triangles (17 %), every point of them within 2.4 mm of the f
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from importlib import metadata
@@ -62,6 +63,7 @@ def cache_dir() -> Path:
     return Path(xdg) / "hitl_study" / "meshes"
 
 
+@functools.lru_cache(maxsize=1)
 def decimation_key() -> str:
     """The parameters and decimator version that, with the source hash, name a cached mesh."""
     version = metadata.version("fast-simplification")
@@ -97,6 +99,12 @@ def load_mesh(path: Path):
     return trimesh.load_mesh(str(path), force="mesh")
 
 
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, size: int, mtime_ns: int) -> str:
+    """SHA-256 of a file, remembered per (path, size, mtime): a scene reset rebuilds the URDF."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def decimated_mesh_path(source: Path) -> Path:
     """The decimated copy of a visual mesh, generated on first use.
 
@@ -112,7 +120,8 @@ def decimated_mesh_path(source: Path) -> Path:
         Written to a temporary name and renamed, so parallel workers never read half a file.
     """
     source = Path(source)
-    digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16]
+    stat = source.stat()
+    digest = _file_digest(str(source.resolve()), stat.st_size, stat.st_mtime_ns)[:16]
     key = hashlib.sha256(decimation_key().encode()).hexdigest()[:8]
     path = cache_dir() / f"{source.stem}-{digest}-{key}.stl"
     if path.exists():
