@@ -61,6 +61,7 @@ def _observe(scene: TaskScene) -> int:
 
 
 def _arm_triangles(scene: TaskScene) -> int:
+    """Triangles of the arm's visual meshes as loaded in ``scene`` (its STL files' headers)."""
     import pybullet as p
 
     rows = p.getVisualShapeData(scene.world.robot.body, physicsClientId=scene.world.client)

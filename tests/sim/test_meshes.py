@@ -24,6 +24,7 @@ CASES = [("unstack", None), ("screwdriver", None), ("shape_match", None), ("scre
 
 
 def _scenes(task: str, pose) -> tuple[TaskScene, TaskScene]:
+    """The same layout drawn with the full and with the decimated arm, both in ``pose`` (deg) if given."""
     pair = tuple(TaskScene(task, seed=0, camera=CAMERA, arm_meshes=kind) for kind in ("full", "decimated"))
     if pose is not None:
         for scene in pair:
