@@ -10,7 +10,7 @@ geometry stays the full mesh (:func:`hitl_study.sim.assets.fixed_gen3_urdf_text`
 Why generated and cached rather than shipped: the meshes are Kinova's (kortex_description, which
 rtb-data redistributes without its licence file), so shipping derived files would mean carrying
 their licence and keeping a second copy in step with the pinned rtb-data; generating them takes
-~1 s per machine, and the key (source hash + parameters + fast-simplification version) makes a
+~2 s per machine, and the key (source hash + parameters + fast-simplification and trimesh versions) makes a
 changed source or a changed decimator produce new files instead of silently reusing old ones.
 
 How far: the decimator stops by its error threshold, not by a triangle count. fast-simplification
@@ -65,9 +65,10 @@ def cache_dir() -> Path:
 
 @functools.lru_cache(maxsize=1)
 def decimation_key() -> str:
-    """The parameters and decimator version that, with the source hash, name a cached mesh."""
-    version = metadata.version("fast-simplification")
-    return f"agg{AGGRESSIVENESS}-scale{ERROR_SCALE}-min{MIN_TRIANGLES}-fs{version}"
+    """The parameters and the versions of the decimator and the loader that, with the source hash,
+    name a cached mesh."""
+    versions = "-".join(f"{name}{metadata.version(name)}" for name in ("fast-simplification", "trimesh"))
+    return f"agg{AGGRESSIVENESS}-scale{ERROR_SCALE}-min{MIN_TRIANGLES}-{versions}"
 
 
 def decimate(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
