@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import tempfile
 from importlib import metadata
 from pathlib import Path
 
@@ -117,21 +118,32 @@ def decimated_mesh_path(source: Path) -> Path:
     Returns
     -------
     Path
-        A binary STL in :func:`cache_dir`, named ``<stem>-<sha256 of source, 16>-<key hash>.stl``.
-        Written to a temporary name and renamed, so parallel workers never read half a file.
+        A binary STL in :func:`cache_dir`, named ``<stem>-<sha256 of source, 16>-<key hash>.stl``
+        (in ``$TMPDIR/hitl_study_meshes`` when the cache folder cannot be written). Written to a
+        temporary name and renamed, so parallel workers never read half a file.
     """
     source = Path(source)
     stat = source.stat()
     digest = _file_digest(str(source.resolve()), stat.st_size, stat.st_mtime_ns)[:16]
     key = hashlib.sha256(decimation_key().encode()).hexdigest()[:8]
     path = cache_dir() / f"{source.stem}-{digest}-{key}.stl"
-    if path.exists():
-        return path
+    fallback = Path(tempfile.gettempdir()) / "hitl_study_meshes" / path.name
+    for done in (path, fallback):
+        if done.exists():
+            return done
     import trimesh
 
     mesh = load_mesh(source)
     vertices, faces = decimate(mesh.vertices, mesh.faces)
     data = trimesh.Trimesh(vertices, faces, process=False).export(file_type="stl")
+    try:
+        return _write_once(path, data)
+    except OSError:  # a read-only cache folder: the temporary folder instead
+        return _write_once(fallback, data)
+
+
+def _write_once(path: Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary name, so a reader never sees half a file."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_bytes(data)

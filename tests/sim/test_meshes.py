@@ -171,3 +171,15 @@ def test_bench_reports_both_paths_side_by_side():
     assert out["speedup"] == pytest.approx(out["full"]["median_ms"] / out["decimated"]["median_ms"], abs=0.01)
     assert out["speedup"] > 1.0  # measured ~2.6x; only the direction is safe under a loaded machine
     assert out["meets_goal"] == (out["speedup"] >= out["goal_speedup"])
+
+
+def test_a_read_only_cache_falls_back_to_the_temporary_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv(meshes.CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(meshes.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+    (tmp_path / "cache").write_text("a file where the folder would go")
+    source = assets.gen3_dir() / "meshes" / assets.MESH_FILES["Bracelet_Link"]
+    path = meshes.decimated_mesh_path(source)
+    assert path.parent == tmp_path / "tmp" / "hitl_study_meshes"
+    assert meshes.triangle_count(path) < meshes.triangle_count(source)
+    stamp = path.stat().st_mtime_ns
+    assert meshes.decimated_mesh_path(source) == path and path.stat().st_mtime_ns == stamp  # not made again
