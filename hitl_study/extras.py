@@ -12,6 +12,8 @@ EXTRA_OF_MODULE = {
     "rtbdata": "sim",
     "trimesh": "sim",
     "fast_simplification": "sim",
+    "trimesh": "sim",
+    "fast_simplification": "sim",
     "torch": "policy",
     "diffusers": "policy",
     "zarr": "policy",

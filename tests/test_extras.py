@@ -24,7 +24,8 @@ BLOCKED = BLOCK + """\
 from hitl_study.cli import main
 sys.exit(main({argv!r}))
 """
-EXTRA_MODULES = ("pybullet", "rtbdata", "torch", "diffusers", "zarr", "fpsample", "pygame", "ray")
+EXTRA_MODULES = ("pybullet", "rtbdata", "trimesh", "fast_simplification", "torch", "diffusers",
+                 "zarr", "fpsample", "pygame", "ray")
 
 
 @pytest.mark.parametrize("module, extra, argv", [
