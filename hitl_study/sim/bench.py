@@ -12,9 +12,9 @@ from hitl_study.perception import farthest_point_sample, farthest_point_sample_n
 from hitl_study.sim import meshes
 from hitl_study.sim.camera import STUDY_CAMERA, CameraConfig
 from hitl_study.sim.scene import TaskScene
-
-OBSERVATION_GOAL_RATIO = 3.0  # issue 15: the observation at least 3x faster than the full-mesh path
 from hitl_study.types import TwistCommand
+
+OBSERVATION_GOAL_RATIO = 3.0  # the goal: the observation at least 3x faster than the full meshes
 
 
 def _wiggle(k: int) -> TwistCommand:

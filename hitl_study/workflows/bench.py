@@ -1,0 +1,70 @@
+"""Speed of whole simulated trials: a participant, a controller and the scene, side by side.
+
+The real-time factor of a trial is simulated seconds per wall-clock second, the policy's
+queries, renders and the participant's decisions included: what a pilot study's run time
+depends on. HITL-D is measured at the thesis' 3 Hz (the default) and at 10 Hz, beside Cartesian.
+"""
+
+from __future__ import annotations
+
+import time
+
+from hitl_study.errors import UserInputError
+
+TASK = "screwdriver"
+#: The goals on 2 cores: HITL-D at 3 Hz at least 3x real time, Cartesian at least 15x.
+GOALS = {"hitl_d_3hz": 3.0, "cartesian": 15.0}
+
+
+def trial_speed(controller: str, params: dict, seconds: float, task: str = TASK) -> dict:
+    """Real-time factor of ``seconds`` of one simulated participant's trial.
+
+    Returns
+    -------
+    dict
+        ``controller``, ``params``, ``simulated_s``, ``wall_s``, ``real_time_factor``; the
+        scene is built and the checkpoint loaded before the clock starts.
+    """
+    from hitl_study.operators.params import draw_participant, participant_seed
+    from hitl_study.operators.participant import SimulatedParticipant
+    from hitl_study.study.protocol import MethodSpec, TaskSpec
+    from hitl_study.workflows.sim_apparatus import SimApparatus
+
+    pseed = participant_seed(0, "B001")
+    source = SimulatedParticipant(draw_participant(pseed), seed=pseed, control_hz=30.0)
+    apparatus = SimApparatus(source, control_hz=30.0)
+    try:
+        apparatus.begin_block(MethodSpec(controller=controller, params=params), TaskSpec(task=task))
+        apparatus.start_trial(1, 0)
+        ticks = int(round(seconds * apparatus.control_hz))
+        start = time.perf_counter()
+        for _ in range(ticks):
+            report = apparatus.tick()
+            if report.success or report.required_reset or report.requested_reset:
+                apparatus.reset_trial("bench")
+        wall = time.perf_counter() - start
+    finally:
+        apparatus.close()
+    return {"controller": controller, "params": params, "simulated_s": seconds,
+            "wall_s": round(wall, 3), "real_time_factor": round(seconds / wall, 2)}
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """HITL-D at 3 Hz and 10 Hz and Cartesian, one after the other on the same trial.
+
+    A missing HITL-D checkpoint leaves its figures out with the reason (``hitl-study
+    train-all`` makes them).
+    """
+    seconds = 10.0 if quick else 30.0
+    cases = {"cartesian": ("cartesian", {}), "hitl_d_3hz": ("hitl_d", {"policy_hz": 3.0}),
+             "hitl_d_10hz": ("hitl_d", {"policy_hz": 10.0})}
+    out: dict = {"task": TASK, "goals_real_time_factor": GOALS}
+    for name, (controller, params) in cases.items():
+        try:
+            out[name] = trial_speed(controller, params, seconds)
+        except UserInputError as exc:
+            out[name] = {"skipped": exc.one_line()}
+    return out
+
+
+__all__ = ["GOALS", "run_benchmarks", "trial_speed"]
