@@ -95,9 +95,22 @@ EARLIER_HITL_D = {"crop_min": (-0.2, -0.8, -0.05), "crop_max": (1.2, 0.8, 1.0), 
                   "camera_size": (160, 120)}
 
 
+def labelled_observation(config, scene) -> tuple[dict, np.ndarray]:
+    """HITL-D's observation of ``scene`` now, and the label of each cloud point (1 table, 2 robot,
+    then the task's objects in order)."""
+    from hitl_study.policy.observations import hitl_d_observation
+
+    cloud = scene.point_cloud(in_base=True)
+    prompts = ["table", "robot", *scene.task.object_names()]
+    labels = np.zeros(len(cloud))
+    for i, prompt in enumerate(prompts, start=1):
+        labels[scene.prompt_mask(cloud, prompt)] = i
+    rows = np.column_stack([cloud.xyz, cloud.rgb, labels])
+    return hitl_d_observation(config, rows, scene.robot_state().ee_position, labels == 2), labels
+
+
 def _scene_counts(config, task: str) -> dict:
     """Points per prompt (of ``n_points``) in HITL-D's observation of ``task``'s study layout."""
-    from hitl_study.policy.observations import hitl_d_observation
     from hitl_study.sim.camera import STUDY_CAMERA
     from hitl_study.sim.scene import TaskScene
 
@@ -105,13 +118,8 @@ def _scene_counts(config, task: str) -> dict:
     # the recording camera (workflows/recording.py) is the study camera at another size
     camera = dataclasses.replace(STUDY_CAMERA, width=width, height=height)
     with TaskScene(task, seed=0, camera=camera) as scene:
-        cloud = scene.point_cloud(in_base=True)
+        obs, _ = labelled_observation(config, scene)
         prompts = ["table", "robot", *scene.task.object_names()]
-        labels = np.zeros(len(cloud))
-        for i, prompt in enumerate(prompts, start=1):
-            labels[scene.prompt_mask(cloud, prompt)] = i
-        rows = np.column_stack([cloud.xyz, cloud.rgb, labels])
-        obs = hitl_d_observation(config, rows, scene.robot_state().ee_position, labels == 2)
     sampled = obs[K.OBS_POINT_CLOUD][:, -1]
     return {prompt: int((sampled == i).sum()) for i, prompt in enumerate(prompts, start=1)}
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hitl_study.policy import keys as K
-from hitl_study.policy.observations import hitl_d_observation
+from hitl_study.policy.bench import labelled_observation
 from hitl_study.policy.presets import make_config
 from hitl_study.sim.camera import STUDY_CAMERA
 from hitl_study.sim.scene import TaskScene
@@ -20,13 +20,7 @@ def _observation(task: str, arm_meshes: str, config) -> np.ndarray:
     width, height = config.camera_size
     camera = dataclasses.replace(STUDY_CAMERA, width=width, height=height)
     with TaskScene(task, seed=0, camera=camera, arm_meshes=arm_meshes) as scene:
-        cloud = scene.point_cloud(in_base=True)
-        prompts = ["table", "robot", *scene.task.object_names()]
-        labels = np.zeros(len(cloud))
-        for i, prompt in enumerate(prompts, start=1):
-            labels[scene.prompt_mask(cloud, prompt)] = i
-        rows = np.column_stack([cloud.xyz, cloud.rgb, labels])
-        return hitl_d_observation(config, rows, scene.robot_state().ee_position, labels == 2)[K.OBS_POINT_CLOUD]
+        return labelled_observation(config, scene)[0][K.OBS_POINT_CLOUD]
 
 
 @pytest.mark.parametrize("task", ["unstack", "screwdriver", "shape_match"])
