@@ -68,3 +68,14 @@ def test_a_protocol_naming_a_built_in_task_says_which_extra_it_needs(tmp_path):
     assert len(lines) == 1 and lines[0].startswith(f"error: {protocol}:"), lines
     assert lines[0].endswith("is not available: pybullet is not installed: this needs the 'sim' "
                              "extra, pip install 'hitl_study[sim]'"), lines
+
+
+def test_validate_participants_without_the_simulator_names_the_extra(tmp_path):
+    argv = ["validate-participants", "--seeds", "1", "--tasks", "screwdriver", "--out",
+            str(tmp_path / "rows.json")]
+    result = subprocess.run([sys.executable, "-c", BLOCKED.format(modules=("pybullet",), argv=argv)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "error: pybullet is not installed: this needs the 'sim' extra, pip install 'hitl_study[sim]'"]
+    assert list(tmp_path.iterdir()) == []

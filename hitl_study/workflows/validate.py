@@ -179,8 +179,8 @@ def validate_participants(seeds: int, tasks: Iterable[str], methods: Iterable[st
     from hitl_study.workflows.backends import check_backend
 
     tasks, methods = list(tasks), list(methods)
-    _check_names(tasks, methods)
     check_backend(backend, address)
+    _check_names(tasks, methods)
     if out is not None:  # found before the simulations, not after them
         check_output_file(out, "a JSON file")
     if report is not None:
@@ -205,4 +205,7 @@ def _check_names(tasks: list[str], methods: list[str]) -> None:
     for kind, names, registry in (("task", tasks, TASKS), ("controller", methods, CONTROLLERS)):
         for name in names:
             if name not in registry:
-                raise UserInputError(f"unknown {kind} {name!r} (known: {', '.join(registry.names())})")
+                # the core install: the built-in ones need an extra, and the line names it
+                hint = registry.missing_extra_hint()
+                raise UserInputError(hint or f"unknown {kind} {name!r} "
+                                             f"(known: {', '.join(registry.names())})")
