@@ -146,12 +146,7 @@ def test_ctrl_c_and_eof_end_cleanly(tmp_path):
     answer(child, "4", "item 2 of 10")
     child.expect_exact("> ")
     child.sendintr()
-    # in a loaded full run the pty twice echoed a first ^C without the child reacting (not seen
-    # in isolation, cause not found): a second press, as a person would, must then end it
-    if child.expect_exact(["interrupted (Ctrl-C) after 1 of 10 items", pexpect.TIMEOUT],
-                          timeout=10) == 1:
-        child.sendintr()
-        child.expect_exact("interrupted (Ctrl-C) after 1 of 10 items")
+    child.expect_exact("interrupted (Ctrl-C) after 1 of 10 items")
     child.expect(pexpect.EOF)
     child.close()
     assert child.exitstatus == 130
