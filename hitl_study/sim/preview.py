@@ -9,7 +9,6 @@ import numpy as np
 
 from hitl_study.sim.camera import Camera, CameraConfig
 from hitl_study.sim.scene import TaskScene
-from hitl_study.sim.tasks.base import REGIONS
 
 TOP_VIEW = CameraConfig(width=480, height=480, eye=(0.45, 0.0, 1.6), target=(0.45, 0.0, 0.0),
                         up=(1.0, 0.0, 0.0), fx=700.0)
@@ -25,7 +24,7 @@ def preview_data(scene: TaskScene) -> dict:
         settled (object poses after settling), plan (phase name, object, target_position,
         target_quaternion, gripper), status (success, required_reset).
     """
-    reg = REGIONS[scene.region]
+    reg = scene.task.regions[scene.region]
     settled = {}
     for obj in scene.task.object_names():
         pos, quat = scene.world.object_pose(obj)

@@ -141,6 +141,9 @@ class Task(ABC):
     anchors: ClassVar[tuple[str, ...]] = ()  # objects whose xy is drawn from the region
     upright: ClassVar[tuple[str, ...]] = ()
     prompts: ClassVar[dict[str, str]] = {}
+    #: Where the anchors are drawn: "id" (in distribution) and "ood" (outside it, still in reach).
+    #: A task whose objects need other bounds than the stage-1 ones sets its own.
+    regions: ClassVar[dict[str, Region]] = REGIONS
     #: The participant's view in the PyBullet window (a protocol may override its fields).
     view: ClassVar[GuiView] = GuiView()
 
@@ -165,8 +168,8 @@ class Task(ABC):
         dict
             ``{object: {"position": [x, y, z], "quaternion": [x, y, z, w]}}`` as placed.
         """
-        if region not in REGIONS:
-            raise ValueError(f"region {region!r} must be one of {sorted(REGIONS)}")
+        if region not in self.regions:
+            raise ValueError(f"region {region!r} must be one of {sorted(self.regions)}")
         if self.world is not world or any(n not in world.objects for n in self.object_names()):
             self.world = world
             for obj_name, body in self._create(world.client).items():
@@ -174,7 +177,7 @@ class Task(ABC):
         self.seed, self.region = seed, region
         rng = np.random.default_rng(seed)
         self.layout = {}
-        for obj_name, (pos, quat) in self._layout(rng, REGIONS[region]).items():
+        for obj_name, (pos, quat) in self._layout(rng, self.regions[region]).items():
             world.set_object_pose(obj_name, pos, quat)
             self.layout[obj_name] = {"position": [float(v) for v in pos],
                                      "quaternion": [float(v) for v in quat]}
