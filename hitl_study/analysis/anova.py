@@ -12,6 +12,7 @@ from scipy import stats
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
 from hitl_study.analysis.cells import complete_cases, paired, row_values
+from hitl_study.analysis.effect_sizes import hedges_g_ci, np2_ci
 
 
 def _num(value) -> float | None:
@@ -45,7 +46,8 @@ def _effect_name(source: str) -> str:
     return source.replace(" * ", ":")
 
 
-def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[str]) -> dict:
+def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[str],
+             alpha: float = 0.05) -> dict:
     """Repeated-measures ANOVA of per-participant cell means, method x task (one-way if one task).
 
     Parameters
@@ -62,13 +64,16 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
     dict
         ``metric, test ("rm_anova"), factors {method: [...], task: [...]}, n, participants, dropped,
         effects``; each effect has ``effect`` (``method``, ``task``, ``method:task``), ``F, df1,
-        df2, p, eps, p_gg, df1_gg, df2_gg, np2, ng2, mauchly_W, mauchly_p, sphericity``.
+        df2, p, eps, p_gg, df1_gg, df2_gg, np2, np2_ci_low, np2_ci_high, np2_ci_level, ng2,
+        mauchly_W, mauchly_p, sphericity``.
 
     Notes
     -----
     pingouin 0.7.0 ``rm_anova`` with ``correction=True`` gives the Greenhouse-Geisser epsilon and
     corrected p and Mauchly's test; the corrected degrees of freedom are eps x df. Partial and
-    generalized eta squared come from two calls (``effsize='np2'`` and ``'ng2'``).
+    generalized eta squared come from two calls (``effsize='np2'`` and ``'ng2'``). The interval of
+    partial eta squared is :func:`effect_sizes.np2_ci` on the uncorrected F and df, at
+    ``np2_ci_level`` (1 - 2 alpha).
 
     References
     ----------
@@ -90,6 +95,9 @@ def rm_anova(cells: pd.DataFrame, metric: str, methods: list[str], tasks: list[s
         result["error"] = _not_computable(result["n"], methods, tasks)
         return result
     result["effects"].extend(_effects(tables["np2"], tables["ng2"]))
+    for effect in result["effects"]:
+        low, high = np2_ci(effect["F"], effect["df1"], effect["df2"], 1 - 2 * alpha)
+        effect.update(np2_ci_low=low, np2_ci_high=high, np2_ci_level=1 - 2 * alpha)
     return result
 
 
@@ -156,10 +164,11 @@ NO_PAIRS = "fewer than 2 participants with both values"
 NO_VARIANCE = "the paired differences have zero variance"
 
 
-def _paired_t(pairs: pd.DataFrame, n: int, entry: dict) -> dict:
+def _paired_t(pairs: pd.DataFrame, n: int, entry: dict, level: float) -> dict:
     """One paired t test; ``note`` says why t, p and dz are None when they are not computable."""
     entry.update({"mean_focal": None, "mean_baseline": None, "mean_diff": None, "t": None,
-                  "df": None, "p": None, "dz": None, "note": None})
+                  "df": None, "p": None, "dz": None, "g": None, "g_ci_low": None,
+                  "g_ci_high": None, "ci_level": level, "note": None})
     if n:
         entry.update(mean_focal=float(pairs["focal"].mean()),
                      mean_baseline=float(pairs["baseline"].mean()),
@@ -176,8 +185,9 @@ def _paired_t(pairs: pd.DataFrame, n: int, entry: dict) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # scipy internals (pandas deprecations)
         res = stats.ttest_rel(pairs["focal"], pairs["baseline"])
+    g, low, high = hedges_g_ci(pairs["focal"].to_numpy(), pairs["baseline"].to_numpy(), level)
     entry.update(t=_num(res.statistic), df=n - 1, p=_num(res.pvalue),
-                 dz=_num(diff.mean() / diff.std(ddof=1)))
+                 dz=_num(diff.mean() / diff.std(ddof=1)), g=g, g_ci_low=low, g_ci_high=high)
     return entry
 
 
@@ -200,8 +210,10 @@ def paired_posthoc(
     -------
     list of dict
         One per row x baseline: ``metric, row, focal, baseline, n, mean_focal, mean_baseline,
-        mean_diff, t, df, p, p_adj, correction, dz, better, significant, dropped, note``
-        (``note``: why t, p and dz are None, e.g. zero variance of the differences). ``better``
+        mean_diff, t, df, p, p_adj, correction, dz, g, g_ci_low, g_ci_high, ci_level, better,
+        significant, dropped, note`` (``note``: why t, p and dz are None, e.g. zero variance of
+        the differences; ``g``: paired Hedges g with its 1 - alpha interval, see
+        :func:`effect_sizes.hedges_g_ci`). ``better``
         is direction aware (lower or higher is better per ``better``); ``significant`` means
         ``p_adj < alpha`` *and* better.
     """
@@ -214,7 +226,7 @@ def paired_posthoc(
             n = len(pairs)
             family.append(_paired_t(pairs, n, {
                 "metric": metric, "test": "paired_t", "row": row, "focal": focal,
-                "baseline": baseline, "n": n, N.DROPPED: dropped}))
+                "baseline": baseline, "n": n, N.DROPPED: dropped}, 1 - alpha))
         for entry, p_adj in zip(family, adjust([e["p"] for e in family], correction)):
             diff = entry["mean_diff"]
             is_better = diff is not None and (diff < 0 if better == "lower" else diff > 0)

@@ -50,6 +50,9 @@ def p_value(p: float | None) -> str:
 def anova_effect(effect: dict) -> str:
     """One ANOVA effect: Greenhouse-Geisser df and p with ε when the effect has more than 1 df.
 
+    With ``np2_ci_level`` (and ``np2_ci_low``, ``np2_ci_high``) the interval of ηp² follows it:
+    ``..., ηp² = .58, 90% CI [.20, .72], ε = .73``.
+
     Parameters
     ----------
     effect : dict
@@ -71,6 +74,8 @@ def anova_effect(effect: dict) -> str:
         head = f"F({dof(effect['df1'])}, {dof(effect['df2'])})"
         p = effect["p"]
     text = f"{head} = {number(effect['F'])}, {p_value(p)}, ηp² = {bounded(effect['np2'])}"
+    if effect.get("np2_ci_level") is not None:
+        text += f", {interval(effect['np2_ci_low'], effect['np2_ci_high'], effect['np2_ci_level'])}"
     return f"{text}, ε = {bounded(effect['eps'])}" if corrected else text
 
 
@@ -118,6 +123,22 @@ def wilcoxon(entry: dict) -> str:
         return f"{NOT_COMPUTABLE} (fewer than 2 pairs)"
     p = entry.get("p_adj", entry["p"])
     return f"W = {number(entry['W'])}, {p_value(p)}, r = {bounded(entry['rbc'])}"
+
+
+def interval(low: float | None, high: float | None, level: float, unit_bounded: bool = True) -> str:
+    """``90% CI [.63, .86]`` (bounded values lose the leading zero; ``unit_bounded=False`` keeps it).
+
+    Examples
+    --------
+    >>> interval(0.0117, 0.2801, 0.90)
+    '90% CI [.01, .28]'
+    >>> interval(-1.935, -0.312, 0.95, unit_bounded=False)
+    '95% CI [-1.94, -0.31]'
+    """
+    if not (_ok(low) and _ok(high)):
+        return f"{round(level * 100):g}% CI {MISSING}"
+    fmt = bounded if unit_bounded else number
+    return f"{level * 100:g}% CI [{fmt(low)}, {fmt(high)}]"
 
 
 def short(value: float) -> str:

@@ -11,6 +11,7 @@ from hitl_study import constants as C
 from hitl_study.analysis import names as N
 from hitl_study.analysis.anova import _num, adjust
 from hitl_study.analysis.cells import complete_cases, paired
+from hitl_study.analysis.effect_sizes import rank_biserial_ci
 from hitl_study.analysis.spec import LikertSpec, WilcoxonSpec
 
 
@@ -58,14 +59,17 @@ def wilcoxon_posthoc(
     -------
     list of dict
         ``test ("wilcoxon"), item, row, focal, baseline, n, median_focal, median_baseline, W, p,
-        p_adj, rbc (matched-pairs rank-biserial, positive = focal higher), method, zero_method,
-        correction, p_correction, better, significant, dropped``.
+        p_adj, rbc (matched-pairs rank-biserial, positive = focal higher), rbc_ci_low,
+        rbc_ci_high, ci_level (1 - alpha), method, zero_method, correction, p_correction, better,
+        significant, dropped``.
 
     Notes
     -----
     ``W`` and ``p`` come from :func:`scipy.stats.wilcoxon` called with the spec's ``method``,
     ``zero_method`` and ``correction``, which are written into each result. ``rbc`` follows Kerby
-    (2014) over the non-zero differences (pingouin ``wilcoxon``). Higher Likert scores are more
+    (2014) over the non-zero differences (pingouin ``wilcoxon``); its interval is
+:func:`effect_sizes.rank_biserial_ci` over those differences (all pairs for ``zero_method``
+``pratt`` and ``zsplit``, which rank the zeros too). Higher Likert scores are more
     favorable (reverse-coded items are already scored).
     """
     sub = cells[(cells[C.ITEM] == item) & (cells[C.TASK] == task)].set_index(C.PARTICIPANT)
@@ -77,7 +81,7 @@ def wilcoxon_posthoc(
                  "n": int(len(pairs)), N.DROPPED: dropped, "method": wilcoxon.method,
                  "zero_method": wilcoxon.zero_method, "correction": wilcoxon.correction,
                  "median_focal": None, "median_baseline": None, "W": None, "p": None, "rbc": None,
-                 "note": None}
+                 "rbc_ci_low": None, "rbc_ci_high": None, "ci_level": 1 - alpha, "note": None}
         if len(pairs):
             entry.update(median_focal=float(pairs["focal"].median()),
                          median_baseline=float(pairs["baseline"].median()))
@@ -90,6 +94,9 @@ def wilcoxon_posthoc(
                                   correction=wilcoxon.correction)
             entry.update(W=_num(res["W_val"].iloc[0]), p=_num(res["p_val"].iloc[0]),
                          rbc=_num(res["RBC"].iloc[0]))
+            ranked = int((diffs != 0).sum()) if wilcoxon.zero_method == "wilcox" else len(diffs)
+            entry["rbc_ci_low"], entry["rbc_ci_high"] = rank_biserial_ci(entry["rbc"], ranked,
+                                                                         1 - alpha)
         elif len(pairs) >= 2:
             entry["note"] = "all paired differences are zero: no test"
         family.append(entry)

@@ -32,3 +32,11 @@ TRIALS_CSV = "trials.csv"
 SCORES_CSV = "scores.csv"
 ANSWERS_CSV = "answers.csv"
 PROVENANCE_JSON = "provenance.json"
+
+# columns of descriptives.csv (one row per metric x method x task, Overall included)
+DESCRIPTIVE_COLUMNS = ("metric", "method", "task", "n", "mean", "sd", "se", "median", "q1", "q3",
+                       "min", "max")
+DESCRIPTIVES_CSV = "descriptives.csv"
+
+# likert_table: true writes the Likert items' median [IQR] table beside the main one
+LIKERT_TABLE_STEM = "likert_table"

@@ -15,16 +15,18 @@ import pandas as pd
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
 from hitl_study.atomic import check_replaceable, replace_dir_atomically
-from hitl_study.analysis.anova import paired_posthoc, rm_anova
 from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
 from hitl_study.analysis import checks
 from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
                                    synthetic_participants)
+from hitl_study.analysis.descriptives import descriptives
+from hitl_study.analysis.footnotes import assumption_footnotes, likert_groups
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
+from hitl_study.analysis.metric_tests import MetricData, metric_tests
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
-from hitl_study.analysis.table import ResultsTable, build_table, write_table
+from hitl_study.analysis.table import ResultsTable, TableGroup, build_table
 from hitl_study.errors import UserInputError
 
 
@@ -38,6 +40,10 @@ class StudyStatistics:
         What goes into results.json (keys listed in :func:`run_statistics`).
     table : ResultsTable or None
         None when no table metric is in the data (a Likert-only analysis).
+    likert_table : ResultsTable or None
+        The Likert items' median [IQR] table (``likert_table: true`` and Likert data).
+    descriptives : pandas.DataFrame or None
+        ``names.DESCRIPTIVE_COLUMNS`` per metric x method x task (see :mod:`descriptives`).
     cells : dict
         Metric name -> cell means (``participant, method, task, value, n_trials``); ``success`` and
         ``likert`` (with an ``item`` column) when analysed.
@@ -50,6 +56,8 @@ class StudyStatistics:
     cells: dict = field(default_factory=dict)
     methods: list[str] = field(default_factory=list)
     tasks: list[str] = field(default_factory=list)
+    likert_table: ResultsTable | None = None
+    descriptives: pd.DataFrame | None = None
 
 
 def _levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
@@ -78,7 +86,7 @@ def _collect_dropped(results: dict) -> list[dict]:
         for d in entry.get(N.DROPPED, []):
             rows.append({"test": name, C.PARTICIPANT: d[C.PARTICIPANT], N.REASON: d[N.REASON]})
 
-    for section in ("anova", "posthoc"):
+    for section in ("anova", "posthoc", "rank_tests"):
         for entries in results[section].values():
             for entry in entries if isinstance(entries, list) else [entries]:
                 visit(entry)
@@ -137,7 +145,8 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         (metric -> rm_anova result), ``posthoc`` (metric -> paired t entries), ``cochran,
         mcnemar`` (per task), ``success_overall`` (see :func:`binary.overall_success`),
         ``friedman, wilcoxon`` (Likert; lists), ``dropped`` (all tests' ``{test, participant,
-        reason}``) and ``table`` (rows of the results table).
+        reason}``), ``table`` (rows of the results table) and ``likert_table`` (its rows, or
+        ``[]``).
     """
     methods, tasks = _levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
@@ -150,11 +159,14 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                      "synthetic": synthetic_summary(tables),
                      N.SKIPPED: [], "notes": list(tables.notes), "anova": {}, "posthoc": {},
                      "cochran": [], "mcnemar": [], "success_overall": None, "friedman": [],
-                     "wilcoxon": []}
+                     "wilcoxon": [], "rank_tests": {}, "assumptions": {}, "tests": {},
+                     "completion_time": {"trials": spec.completion_time, "failed_dropped": 0}}
     cells: dict = {}
     groups = []
+    timed = _timed_trials(spec, trials, results)
     for metric in spec.metrics:
-        mc = metric_cells(metric, trials, scores)
+        uses_time = metric.source == "trials" and C.COMPLETION_TIME_S in metric.columns
+        mc = metric_cells(metric, timed if uses_time else trials, scores)
         if isinstance(mc, str):
             results[N.SKIPPED].append(mc)
             continue
@@ -163,15 +175,17 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         m_tasks = order_levels(set(mc.cells[C.TASK]), spec.tasks)
         m_methods = [m for m in methods if m in set(mc.cells[C.METHOD])]
         cells[metric.name] = mc.cells
-        anova = rm_anova(mc.cells, metric.name, m_methods, m_tasks)
-        anova["columns"] = list(mc.columns)
-        results["anova"][metric.name] = anova
-        results["posthoc"][metric.name] = paired_posthoc(
-            mc.cells, metric.name, spec.focal, [b for b in baselines if b in m_methods], m_tasks,
-            metric.better, spec.correction, spec.alpha)
+        out = metric_tests(MetricData(metric, mc.cells, m_methods, m_tasks, spec))
+        if "anova" in out:
+            results["anova"][metric.name] = {**out["anova"], "columns": list(mc.columns)}
+        if "rank_tests" in out:
+            results["rank_tests"][metric.name] = out["rank_tests"]
+        results["posthoc"][metric.name] = out["posthoc"]
+        results["assumptions"][metric.name] = out["assumptions"]
+        results["tests"][metric.name] = metric.test
         if metric.table:
-            groups.append((metric.name, metric.label, metric.decimals, mc.cells,
-                           results["posthoc"][metric.name]))
+            groups.append(TableGroup(metric.name, metric.label, metric.decimals, mc.cells,
+                                     out["posthoc"], metric.summary))
     _success(spec, trials, methods, tasks, results, cells, groups)
     _likert(spec, scores, methods, results, cells)
     if not groups and not results["friedman"]:
@@ -180,9 +194,47 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
     table = build_table(spec, groups, tasks, methods) if groups else None
     if table is None:
         results[N.SKIPPED].append("results table: skipped, none of its metrics is in the data")
+    else:
+        table.footnotes = assumption_footnotes(results, spec, [g.name for g in groups])
+    likert = _likert_table(spec, results, cells, methods)
     results[N.DROPPED] = _collect_dropped(results)
     results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
-    return StudyStatistics(results, table, cells, methods, tasks)
+    results["likert_table"] = [] if likert is None else json.loads(
+        likert.frame.to_json(orient="records"))
+    metric_tasks = {name: order_levels(set(c[C.TASK]), spec.tasks) for name, c in cells.items()
+                    if name != "likert"}
+    described = descriptives({k: v for k, v in cells.items() if k != "likert"}, methods,
+                             metric_tasks)
+    return StudyStatistics(results, table, cells, methods, tasks, likert, described)
+
+
+def _timed_trials(spec: AnalysisSpec, trials: pd.DataFrame, results: dict) -> pd.DataFrame:
+    """The trials completion-time metrics average: all, or (``successful``) the successful ones."""
+    if spec.completion_time == "all":
+        return trials
+    column = spec.success.column if spec.success is not None else C.SUCCESS
+    if column not in trials.columns:
+        raise UserInputError(f"completion_time: successful needs the success column {column!r}, "
+                             "which the trials lack", key="completion_time")
+    failed = trials[column].fillna(0) < 0.5  # a trial without a recorded success is not one
+    results["completion_time"]["failed_dropped"] = int(failed.sum())
+    results["notes"].append(
+        f"completion time: successful trials only ({int(failed.sum())} failed or unrecorded "
+        "trials dropped before averaging); participants then lacking a method x task cell are "
+        "excluded listwise from its RM ANOVA (listed under dropped participants)")
+    return trials[~failed]
+
+
+def _likert_table(spec: AnalysisSpec, results: dict, cells: dict,
+                  methods: list[str]) -> ResultsTable | None:
+    """The Likert items' median [IQR] table, when the spec asks for it and there are items."""
+    if not spec.likert_table or "likert" not in cells:
+        return None
+    lc = cells["likert"]
+    tasks = order_levels(set(lc[C.TASK]), spec.tasks)
+    l_methods = [m for m in methods if m in set(lc[C.METHOD])]
+    return build_table(spec, likert_groups(lc, results["wilcoxon"], spec), tasks, l_methods,
+                       overall=False, tests="Wilcoxon signed-rank per item and task")
 
 
 def _success(spec: AnalysisSpec, trials: pd.DataFrame, methods: list[str], tasks: list[str],
@@ -205,8 +257,8 @@ def _success(spec: AnalysisSpec, trials: pd.DataFrame, methods: list[str], tasks
         spec.alpha)
     cells["success"] = success_cells(trials, column)
     if success.table:
-        groups.append(("success", success.label, success.decimals, cells["success"],
-                       results["mcnemar"] + results["success_overall"]["wilcoxon"]))
+        groups.append(TableGroup("success", success.label, success.decimals, cells["success"],
+                                 results["mcnemar"] + results["success_overall"]["wilcoxon"]))
 
 
 def _likert(spec: AnalysisSpec, scores: pd.DataFrame | None, methods: list[str], results: dict,

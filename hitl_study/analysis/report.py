@@ -21,6 +21,7 @@ from hitl_study.analysis import names as N
 from hitl_study.analysis.sentences import (anova_sentences, likert_sentences, results_markdown,
                                            success_sentences, synthetic_banner)
 from hitl_study.analysis.spec import AnalysisSpec
+from hitl_study.analysis.footnotes import normality_text
 from hitl_study.analysis.table import write_table
 
 HTML_WRAP = {"bold": "<b>{}</b>", "underline": "<u>{}</u>", "italic": "<i>{}</i>"}
@@ -44,7 +45,16 @@ li { margin: .15rem 0; }
 {% if notes %}<ul class="muted">{% for n in notes %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
 {% if table_html %}<h2>Results table</h2>
 {{ table_html }}
-<p class="legend">{{ legend }}</p>{% endif %}
+<p class="legend">{{ legend }}</p>
+{% for f in footnotes %}<p class="legend">{{ f }}</p>{% endfor %}{% endif %}
+{% if likert_html %}<h2>Likert items</h2>
+{{ likert_html }}
+<p class="legend">{{ likert_legend }}</p>{% endif %}
+{% if assumptions %}<h2>Assumptions of the RM ANOVA</h2>
+<table><tr><th>Metric</th><th>Test used</th><th>Effect</th><th>Mauchly W</th><th>p</th><th>ε (GG)</th></tr>
+{% for a in assumptions %}<tr><td>{{ a.metric }}</td><td>{{ a.test }}</td><td>{{ a.effect }}</td><td>{{ a.W }}</td><td>{{ a.p }}</td><td>{{ a.eps }}</td></tr>{% endfor %}
+</table>
+<ul class="muted">{% for n in normality %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
 <h2>Statistical tests</h2>
 {% for heading, lines in sections %}<h3>{{ heading }}</h3><ul>{% for l in lines %}<li>{{ l }}</li>{% endfor %}</ul>{% endfor %}
 <h2>Figures</h2>
@@ -59,9 +69,8 @@ li { margin: .15rem 0; }
 """, autoescape=True)
 
 
-def table_html(stats) -> str:
-    """The results table as an HTML ``<table>`` with grouped headers and marks."""
-    table = stats.table
+def table_html(table) -> str:
+    """A :class:`~hitl_study.analysis.table.ResultsTable` as an HTML ``<table>`` (grouped headers, marks)."""
     cells = {(r.row, r.metric, r.method): r for r in table.frame.itertuples(index=False)}
     labels = {r.method: r.method_label for r in table.frame.itertuples()}
     k = len(table.methods)
@@ -130,6 +139,19 @@ def draw_figures(stats, spec: AnalysisSpec, out: Path) -> list[tuple[str, list[P
     return drawn
 
 
+def assumption_rows(results: dict, spec: AnalysisSpec) -> tuple[list[dict], list[str]]:
+    """The report's assumption table (one row per metric x effect) and its normality lines."""
+    rows, normality = [], []
+    for name, checks in results.get("assumptions", {}).items():
+        label = spec.metric(name).label
+        for e in checks["sphericity"]:
+            rows.append({"metric": label, "test": results["tests"][name], "effect": e[N.EFFECT],
+                         "W": apa.bounded(e["mauchly_W"], 3), "p": apa.bounded(e["mauchly_p"], 3),
+                         "eps": apa.bounded(e["eps"], 3)})
+        normality.append(f"{label}: {normality_text(checks['normality'])}.")
+    return rows, normality
+
+
 def _provenance_rows(prov: dict) -> list[tuple[str, str]]:
     rows = [("protocol hash", prov.get("protocol_hash") or "not given (no provenance.json)"),
             ("analysed at", prov["analysed_at"]), ("python", prov["python"]),
@@ -143,13 +165,20 @@ def _provenance_rows(prov: dict) -> list[tuple[str, str]]:
 
 def write_outputs(stats, spec: AnalysisSpec, out: Path,
                   tick: Callable[[], None] = lambda: None) -> list[Path]:
-    """Write results.json, results.md, the table files, figures and report.html into ``out``."""
+    """Write results.json, results.md, the table files (and the Likert table's), descriptives.csv,
+    figures and report.html into ``out``."""
     results = stats.results
     (out / N.RESULTS_JSON).write_text(json.dumps(results, indent=2, ensure_ascii=False,
                                                  allow_nan=False), encoding="utf-8")
     written = [out / N.RESULTS_JSON]
     if stats.table is not None:
         written += write_table(stats.table, out, banner=synthetic_banner(results))
+    if stats.likert_table is not None:
+        written += write_table(stats.likert_table, out, banner=synthetic_banner(results),
+                               stem=N.LIKERT_TABLE_STEM)
+    if stats.descriptives is not None:
+        stats.descriptives.to_csv(out / N.DESCRIPTIVES_CSV, index=False)
+        written.append(out / N.DESCRIPTIVES_CSV)
     (out / N.RESULTS_MD).write_text(results_markdown(results, spec), encoding="utf-8")
     written.append(out / N.RESULTS_MD)
     drawn = draw_figures(stats, spec, out / N.FIGURES_DIR)
@@ -166,10 +195,16 @@ def write_outputs(stats, spec: AnalysisSpec, out: Path,
                f"{', '.join(spec.method_label(m) for m in results['methods'])}; tasks: "
                f"{', '.join(spec.task_label(t) for t in results['tasks'])}; "
                f"α = {apa.short(spec.alpha)}; focal method {spec.method_label(spec.focal)}.")
+    assumptions, normality = assumption_rows(results, spec)
+    likert = stats.likert_table
     page = TEMPLATE.render(
         title=spec.title, banner=synthetic_banner(results), summary=summary, notes=results[N.SKIPPED] + results["notes"],
-        table_html=Markup(table_html(stats)) if stats.table is not None else "",
+        table_html=Markup(table_html(stats.table)) if stats.table is not None else "",
         legend=stats.table.legend if stats.table is not None else "",
+        footnotes=stats.table.footnotes if stats.table is not None else [],
+        likert_html=Markup(table_html(likert)) if likert is not None else "",
+        likert_legend=likert.legend if likert is not None else "",
+        assumptions=assumptions, normality=normality,
         sections=sections, dropped=results[N.DROPPED],
         figures=[(caption, Markup(_embed(paths))) for caption, paths in drawn],
         provenance=_provenance_rows(results["provenance"]))

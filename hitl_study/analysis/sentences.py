@@ -14,27 +14,60 @@ def _row(spec: AnalysisSpec, row: str) -> str:
     return N.OVERALL.lower() if row == N.OVERALL else spec.task_label(row)
 
 
+def _effect_line(effect: dict, n: int) -> str:
+    name = EFFECT_LABELS.get(effect[N.EFFECT], effect[N.EFFECT])
+    head = f"Interaction {name}" if ":" in effect[N.EFFECT] else f"Main effect of {name}"
+    return f"{head}: {apa.anova_effect(effect)} (n = {n})."
+
+
+def _posthoc_line(entry: dict, focal: str, spec: AnalysisSpec) -> str:
+    """One post-hoc comparison: paired t with Hedges g, or Wilcoxon with r, each with its CI."""
+    where = f"{focal} vs {spec.method_label(entry['baseline'])}, {_row(spec, entry['row'])}"
+    if entry["test"] == "wilcoxon":
+        medians = ("" if entry["median_focal"] is None else
+                   f"Mdn = {apa.number(entry['median_focal'])} vs "
+                   f"{apa.number(entry['median_baseline'])}, ")
+        ci = "" if entry["rbc"] is None else \
+            f", r {apa.interval(entry['rbc_ci_low'], entry['rbc_ci_high'], entry['ci_level'])}"
+        return (f"{where}: {medians}Wilcoxon {apa.wilcoxon(entry)}{ci} "
+                f"({entry['p_correction']}, n = {entry['n']}).")
+    means = ("" if entry["mean_focal"] is None else
+             f"M = {apa.number(entry['mean_focal'])} vs {apa.number(entry['mean_baseline'])}, ")
+    g = "" if entry.get("g") is None else (
+        f", g = {apa.number(entry['g'])}, "
+        f"{apa.interval(entry['g_ci_low'], entry['g_ci_high'], entry['ci_level'], False)}")
+    return f"{where}: {means}{apa.paired_t(entry)}{g} ({entry['correction']}, n = {entry['n']})."
+
+
+def assumption_line(checks: dict) -> str:
+    """``Assumptions: Mauchly method W = .81, p = .351, ε = .84; ...; Shapiro-Wilk ...``."""
+    from hitl_study.analysis.footnotes import normality_text, sphericity_text  # footnotes imports us
+
+    spher = "; ".join(sphericity_text(e) for e in checks["sphericity"]) or "none (no ANOVA fitted)"
+    return f"Assumptions of the RM ANOVA: Mauchly {spher}; {normality_text(checks['normality'])}."
+
+
 def anova_sentences(results: dict, spec: AnalysisSpec) -> list[tuple[str, list[str]]]:
-    """Per metric: a heading and its sentences (omnibus effects, then post-hoc comparisons)."""
+    """Per metric: a heading and its sentences (omnibus, post-hoc comparisons, assumptions)."""
     sections = []
     focal = spec.method_label(spec.focal)
-    for name, anova in results["anova"].items():
+    for name, posthoc in results["posthoc"].items():
         metric = spec.metric(name)
         lines = []
-        if anova.get("error"):
-            lines.append(f"No ANOVA: {anova['error']}.")
-        for effect in anova["effects"]:
-            lines.append(f"Main effect of {EFFECT_LABELS.get(effect[N.EFFECT], effect[N.EFFECT])}"
-                         if ":" not in effect[N.EFFECT] else
-                         f"Interaction {EFFECT_LABELS.get(effect[N.EFFECT], effect[N.EFFECT])}")
-            lines[-1] += f": {apa.anova_effect(effect)} (n = {anova['n']})."
-        for entry in results["posthoc"][name]:
-            means = ("" if entry["mean_focal"] is None else
-                     f"M = {apa.number(entry['mean_focal'])} vs "
-                     f"{apa.number(entry['mean_baseline'])}, ")
-            lines.append(
-                f"{focal} vs {spec.method_label(entry['baseline'])}, {_row(spec, entry['row'])}: "
-                f"{means}{apa.paired_t(entry)} ({entry['correction']}, n = {entry['n']}).")
+        anova = results["anova"].get(name)
+        if anova is not None:
+            if anova.get("error"):
+                lines.append(f"No ANOVA: {anova['error']}.")
+            if anova["test"] == "art_anova":
+                lines.append("Aligned rank transform ANOVA (Wobbrock et al. 2011), F tests on "
+                             "aligned ranks, uncorrected:")
+            lines += [_effect_line(effect, anova["n"]) for effect in anova["effects"]]
+        for f in results.get("rank_tests", {}).get(name, []):
+            lines.append(f"Friedman across methods, {_row(spec, f['row'])}: {apa.friedman(f)} "
+                         f"(n = {f['n']}).")
+        lines += [_posthoc_line(entry, focal, spec) for entry in posthoc]
+        if name in results.get("assumptions", {}):
+            lines.append(assumption_line(results["assumptions"][name]))
         sections.append((metric.label, lines))
     return sections
 
@@ -85,10 +118,24 @@ def likert_sentences(results: dict, spec: AnalysisSpec) -> list[str]:
         lines.append(f"{f['item']}, {_row(spec, f['row'])}: Friedman {apa.friedman(f)} (n = {f['n']}).")
         for w in (w for w in posthoc if w["item"] == f["item"] and w["row"] == f["row"]):
             text = apa.wilcoxon(w) if w["note"] is None else w["note"]
+            ci = "" if w["note"] is not None or w.get("rbc") is None else \
+                f", r {apa.interval(w['rbc_ci_low'], w['rbc_ci_high'], w['ci_level'])}"
             lines.append(f"  {focal} vs {spec.method_label(w['baseline'])}: Mdn = "
                          f"{apa.number(w['median_focal'], 1)} vs {apa.number(w['median_baseline'], 1)}, "
-                         f"{text} ({w['p_correction']}).")
+                         f"{text}{ci} ({w['p_correction']}).")
     return lines
+
+
+METHOD_WORDS = {
+    "rm_anova": "Repeated-measures ANOVA, method × task (method alone with one task), on "
+                "per-participant cell means (Greenhouse-Geisser corrected where a factor has more "
+                "than two levels); paired t post-hoc tests with Hedges g.",
+    "friedman": "Friedman tests across methods within each task and overall (a participant's "
+                "mean over the tasks), on per-participant cell means; Wilcoxon signed-rank "
+                "post-hoc tests in the same rows, with the rank-biserial r.",
+    "art_anova": "Aligned rank transform ANOVA, method × task, on per-participant cell means "
+                 "(Wobbrock et al. 2011); Wilcoxon signed-rank post-hoc tests per row.",
+}
 
 
 def _bullets(lines: list[str]) -> list[str]:
@@ -107,10 +154,8 @@ def results_markdown(results: dict, spec: AnalysisSpec) -> str:
         out.append(f"- {note}")
     if results[N.SKIPPED] or results["notes"]:
         out.append("")
-    for heading, lines in anova_sentences(results, spec):
-        out += [f"## {heading}", "", "Repeated-measures ANOVA, method × task (method alone with "
-                "one task), on per-participant cell means (Greenhouse-Geisser corrected where a "
-                "factor has more than two levels); paired t post-hoc tests.", ""]
+    for name, (heading, lines) in zip(results["posthoc"], anova_sentences(results, spec)):
+        out += [f"## {heading}", "", METHOD_WORDS[results["tests"].get(name, "rm_anova")], ""]
         out += [f"- {line}" for line in lines] + [""]
     if results["cochran"] or results.get("success_overall"):
         out += ["## Success", ""] + _bullets(success_sentences(results, spec)) + [""]

@@ -17,6 +17,8 @@ from hitl_study.config import StrictModel, load_yaml_model
 
 Mark = Literal["bold", "underline", "italic"]
 Direction = Literal["lower", "higher"]
+Summary = Literal["mean_se", "mean_sd", "median_iqr"]
+MetricTest = Literal["rm_anova", "friedman", "art_anova"]
 
 LIKERT_ITEMS = ("Confidence", "Easier", "Independence", "Intuitive", "Precision", "Predictable", "Undo")
 
@@ -36,10 +38,13 @@ class Baseline(StrictModel):
 
 
 class MetricSpec(StrictModel):
-    """A continuous metric analysed by a two-way repeated-measures ANOVA and paired post-hoc tests.
+    """A continuous metric: an omnibus test across method x task and post-hoc tests.
 
     ``source: trials`` sums ``columns`` per trial (columns absent from the data are skipped, said
-    once); ``source: scores`` takes the ``score`` of ``form``/``scale`` rows.
+    once); ``source: scores`` takes the ``score`` of ``form``/``scale`` rows. ``summary`` is what
+    its table cells show (mean ± SE, mean ± SD or median [Q1, Q3]); ``test`` is the family:
+    ``rm_anova`` (+ paired t), ``friedman`` (per task and Overall, + Wilcoxon) or ``art_anova``
+    (aligned rank transform, + Wilcoxon); see :mod:`hitl_study.analysis.metric_tests`.
     """
 
     name: str = Field(min_length=1, pattern=r"^[A-Za-z0-9_]+$")
@@ -51,6 +56,8 @@ class MetricSpec(StrictModel):
     better: Direction = "lower"
     decimals: int = Field(default=1, ge=0, le=6)
     table: bool = True
+    summary: Summary = "mean_se"
+    test: MetricTest = "rm_anova"
 
     @model_validator(mode="after")
     def _check_source(self) -> MetricSpec:
@@ -128,7 +135,10 @@ class AnalysisSpec(StrictModel):
     """The whole analysis of a study. Defaults reproduce the HITL-D study (focal HITL-D, alpha .05).
 
     Methods and tasks list the data ids in display order with their labels; ids found in the data
-    but not listed are appended with their id as label.
+    but not listed are appended with their id as label. ``completion_time: successful`` drops failed
+    trials before the cells of every trials metric summing ``completion_time_s`` are averaged
+    (participants then lacking a cell leave that metric's RM ANOVA listwise, and are listed);
+    ``likert_table`` adds the Likert items' median [IQR] table.
     """
 
     title: str = "HITL-D user study, stage 1"
@@ -143,6 +153,8 @@ class AnalysisSpec(StrictModel):
         Baseline(method="point_and_go", mark="bold"), Baseline(method="cartesian", mark="underline"))
     correction: Literal["holm", "bonferroni", "none"] = "holm"
     metrics: tuple[MetricSpec, ...] = DEFAULT_METRICS
+    completion_time: Literal["all", "successful"] = "all"
+    likert_table: bool = False
     success: SuccessSpec | None = SuccessSpec()
     likert: LikertSpec | None = LikertSpec()
     wilcoxon: WilcoxonSpec = WilcoxonSpec()

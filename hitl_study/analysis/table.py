@@ -1,8 +1,10 @@
 """The results table: rows = each task and Overall; column groups = metrics; one column per method.
 
-Cells are mean ± SE over participants of per-participant values (a participant's Overall value is
-the mean of their task cells). The focal method's cell carries each baseline's mark (bold,
-underline, ...) when its post-hoc test says the focal method is significantly better.
+Cells summarise per-participant values (a participant's Overall value is the mean of their task
+cells) as the metric's ``summary`` says: mean ± SE (the default), mean ± SD or median [Q1, Q3].
+The focal method's cell carries each baseline's mark (bold, underline, ...) when its post-hoc
+test says the focal method is significantly better. The same code writes the optional Likert
+table (median [IQR] per item, method and task).
 """
 
 from __future__ import annotations
@@ -16,16 +18,33 @@ import pandas as pd
 from hitl_study import constants as C
 from hitl_study.analysis import names as N
 from hitl_study.analysis.apa import short
-from hitl_study.analysis.cells import mean_se, row_values
+from hitl_study.analysis.cells import row_values
+from hitl_study.analysis.descriptives import describe
 from hitl_study.analysis.spec import AnalysisSpec
 
 TABLE_COLUMNS = ["row", "row_label", "metric", "metric_label", "method", "method_label",
-                 "mean", "se", "n", "marks", "cell"]
+                 "mean", "se", "sd", "median", "q1", "q3", "n", "summary", "marks", "cell"]
+SUMMARY_WORDS = {"mean_se": "mean ± SE", "mean_sd": "mean ± SD", "median_iqr": "median [IQR]"}
+
+
+@dataclass
+class TableGroup:
+    """One column group: a metric's cell means, how they are summarised, and its post-hoc tests.
+
+    ``posthoc`` entries need ``row, baseline, significant``.
+    """
+
+    name: str
+    label: str
+    decimals: int
+    cells: pd.DataFrame
+    posthoc: list[dict]
+    summary: str = "mean_se"
 
 
 @dataclass
 class ResultsTable:
-    """The table as data: ``frame`` (columns ``TABLE_COLUMNS``), its layout and the legend."""
+    """The table as data: ``frame`` (columns ``TABLE_COLUMNS``), its layout, legend and footnotes."""
 
     frame: pd.DataFrame
     rows: list[str]
@@ -33,34 +52,59 @@ class ResultsTable:
     methods: list[str]
     legend: str
     labels: dict = field(default_factory=dict)
+    footnotes: list[str] = field(default_factory=list)
 
 
-def _fmt(mean: float, se: float, decimals: int) -> str:
-    if math.isnan(mean):
-        return "–"
-    se_text = "–" if math.isnan(se) else f"{se:.{decimals}f}"
-    return f"{mean:.{decimals}f} ± {se_text}"
+def _fmt(stats: dict, summary: str, decimals: int) -> str:
+    """A cell's text: ``12.3 ± 1.4`` or ``12.0 [10.5, 14.0]``; ``–`` for what is undefined."""
+    def text(value: float) -> str:
+        return "–" if math.isnan(value) else f"{value:.{decimals}f}"
+
+    if summary == "median_iqr":
+        center = stats["median"]
+        return "–" if math.isnan(center) else f"{text(center)} [{text(stats['q1'])}, {text(stats['q3'])}]"
+    spread = stats["se"] if summary == "mean_se" else stats["sd"]
+    return "–" if math.isnan(stats["mean"]) else f"{text(stats['mean'])} ± {text(spread)}"
+
+
+def _legend_head(groups: list[TableGroup]) -> str:
+    """``Mean ± SE over participants.``, or per metric when the summaries differ."""
+    kinds = {g.summary for g in groups}
+    if len(kinds) == 1:
+        word = SUMMARY_WORDS[kinds.pop()]
+        return f"{word[0].upper()}{word[1:]} over participants."
+    parts = "; ".join(f"{g.label}: {SUMMARY_WORDS[g.summary]}" for g in groups)
+    return f"Over participants, {parts}."
+
+
+MAIN_TESTS = ("paired t for continuous metrics (Wilcoxon signed-rank for friedman and art_anova "
+              "metrics); success: exact McNemar per task, Wilcoxon signed-rank on per-participant "
+              "rates overall")
 
 
 def build_table(
     spec: AnalysisSpec,
-    groups: list[tuple[str, str, int, pd.DataFrame, list[dict]]],
+    groups: list[TableGroup],
     rows: list[str],
     methods: list[str],
+    overall: bool = True,
+    tests: str = MAIN_TESTS,
 ) -> ResultsTable:
     """Assemble the table.
 
     Parameters
     ----------
     spec : AnalysisSpec
-    groups : list of tuple
-        ``(metric name, label, decimals, cells, posthoc entries)`` per column group, where ``cells``
-        has ``participant, method, task, value`` and the post-hoc entries have ``row, baseline,
-        significant``.
+    groups : list of TableGroup
+        One per column group (``cells`` has ``participant, method, task, value``).
     rows : list of str
-        Task ids; ``Overall`` is appended.
+        Task ids; ``Overall`` is appended when ``overall``.
     methods : list of str
         Column order.
+    overall : bool
+        Add the Overall row (the Likert table has none: its items are tested per task).
+    tests : str
+        The post-hoc tests behind the marks, as the legend names them.
 
     Returns
     -------
@@ -68,29 +112,31 @@ def build_table(
     """
     marks_of = {b.method: b.mark for b in spec.baselines}
     records = []
-    for name, label, decimals, cells, posthoc in groups:
+    table_rows = [*rows, N.OVERALL] if overall else list(rows)
+    for group in groups:
+        cells = group.cells
         tasks = [t for t in rows if t in set(cells[C.TASK])] or sorted(set(cells[C.TASK]))
-        significant = {(e["row"], e["baseline"]) for e in posthoc if e["significant"]}
-        for row in [*rows, N.OVERALL]:
+        significant = {(e["row"], e["baseline"]) for e in group.posthoc if e["significant"]}
+        for row in table_rows:
             for method in methods:
-                mean, se, n = mean_se(row_values(cells, method, row, tasks))
+                stats = describe(row_values(cells, method, row, tasks))
                 marks = []
                 if method == spec.focal:
                     marks = [marks_of[b] for b in marks_of if (row, b) in significant]
                 records.append({
                     "row": row, "row_label": spec.task_label(row) if row != N.OVERALL else N.OVERALL,
-                    "metric": name, "metric_label": label, "method": method,
-                    "method_label": spec.method_label(method), "mean": mean, "se": se, "n": n,
-                    "marks": ";".join(marks), "cell": _fmt(mean, se, decimals)})
+                    "metric": group.name, "metric_label": group.label, "method": method,
+                    "method_label": spec.method_label(method),
+                    **{k: stats[k] for k in ("mean", "se", "sd", "median", "q1", "q3", "n")},
+                    "summary": group.summary, "marks": ";".join(marks),
+                    "cell": _fmt(stats, group.summary, group.decimals)})
     legend = "; ".join(
         f"{b.mark}: {spec.method_label(spec.focal)} significantly better than "
         f"{spec.method_label(b.method)}" for b in spec.baselines)
-    legend = (f"Mean ± SE over participants. {legend[0].upper()}{legend[1:]} "
-              f"(paired t for continuous metrics; success: exact McNemar per task, Wilcoxon "
-              f"signed-rank on per-participant rates overall; "
+    legend = (f"{_legend_head(groups)} {legend[0].upper()}{legend[1:]} ({tests}; "
               f"{spec.correction} correction per row, α = {short(spec.alpha)}).")
     return ResultsTable(pd.DataFrame.from_records(records, columns=TABLE_COLUMNS),
-                        [*rows, N.OVERALL], [(g[0], g[1]) for g in groups], methods, legend)
+                        table_rows, [(g.name, g.label) for g in groups], methods, legend)
 
 
 def _styled(cell: str, marks: str, wrap: dict[str, str]) -> str:
@@ -127,7 +173,8 @@ def to_markdown(table: ResultsTable, banner: str | None = None) -> str:
                   for g, _ in table.groups for m in table.methods]
         lines.append("| " + " | ".join([first, *values]) + " |")
     head = f"> **{banner}**\n\n" if banner else ""
-    return head + "\n".join(lines) + f"\n\n{table.legend}\n"
+    notes = "".join(f"\n{note}\n" for note in table.footnotes)
+    return head + "\n".join(lines) + f"\n\n{table.legend}\n" + notes
 
 
 def to_latex(table: ResultsTable, banner: str | None = None) -> str:
@@ -139,6 +186,7 @@ def to_latex(table: ResultsTable, banner: str | None = None) -> str:
     labels = {r.method: r.method_label for r in table.frame.itertuples()}
     k = len(table.methods)
     caption = f"{banner} {table.legend}" if banner else table.legend
+    caption = " ".join([caption, *table.footnotes])
     lines = [r"\begin{table}[t]", r"\centering", r"\small",
              r"\begin{tabular}{l" + "c" * (k * len(table.groups)) + "}", r"\toprule"]
     lines.append(" & " + " & ".join(rf"\multicolumn{{{k}}}{{c}}{{{_tex(label)}}}"
@@ -161,12 +209,14 @@ def to_latex(table: ResultsTable, banner: str | None = None) -> str:
     return "\n".join(lines).replace("α", r"$\alpha$") + "\n"
 
 
-def write_table(table: ResultsTable, out: Path, banner: str | None = None) -> list[Path]:
-    """Write ``table.md``, ``table.tex`` and ``table.csv`` into ``out``; returns the paths.
+def write_table(table: ResultsTable, out: Path, banner: str | None = None,
+                stem: str = "table") -> list[Path]:
+    """Write ``{stem}.md``, ``{stem}.tex`` and ``{stem}.csv`` into ``out``; returns the paths.
 
-    ``banner`` (the synthetic-data warning) heads table.md and the LaTeX caption.
+    ``banner`` (the synthetic-data warning) heads the markdown and the LaTeX caption; the
+    footnotes follow the legend in both.
     """
-    paths = [out / N.TABLE_MD, out / N.TABLE_TEX, out / N.TABLE_CSV]
+    paths = [out / f"{stem}.md", out / f"{stem}.tex", out / f"{stem}.csv"]
     paths[0].write_text(to_markdown(table, banner), encoding="utf-8")
     paths[1].write_text(to_latex(table, banner), encoding="utf-8")
     table.frame.to_csv(paths[2], index=False)

@@ -52,9 +52,14 @@ def test_rm_anova2_through_analyze(tmp_path):
     assert effects["task"]["ng2"] == pytest.approx(0.254, abs=1e-3)
     assert effects["task"]["eps"] == 1.0 and effects["task"]["p_gg"] == effects["task"]["p"]
     text = (out / "results.md").read_text(encoding="utf-8")
-    assert "Interaction method × task: F(1.45, 13.09) = 12.63, p = .002, ηp² = .58, ε = .73" in text
-    assert "Main effect of task: F(1, 9) = 33.85, p < .001, ηp² = .79 (n = 10)" in text
-    assert "Main effect of method: F(1.94, 17.44) = 26.96, p < .001, ηp² = .75, ε = .97" in text
+    # the 90 % interval of partial eta squared follows it (effect_sizes.np2_ci, tested against
+    # apaTables/MBESS in test_effect_sizes.py), on the uncorrected F and df
+    assert ("Interaction method × task: F(1.45, 13.09) = 12.63, p = .002, ηp² = .58, "
+            "90% CI [.26, .70], ε = .73") in text
+    assert "Main effect of task: F(1, 9) = 33.85, p < .001, ηp² = .79, 90% CI [.44, .87] (n = 10)" \
+        in text
+    assert ("Main effect of method: F(1.94, 17.44) = 26.96, p < .001, ηp² = .75, 90% CI [.50, .82], "
+            "ε = .97") in text
     assert (out / "figures" / "completion_time_box.csv").exists()
     assert "Mean ± SE" in (out / "table.md").read_text(encoding="utf-8")
 
