@@ -129,9 +129,9 @@ def rank_biserial_ci(rbc: float | None, n_nonzero: int,
     Kerby, D. S. (2014). The simple difference formula: an approach to teaching nonparametric
     correlation. Comprehensive Psychology, 3, 11.IT.3.1.
     """
-    if rbc is None or n_nonzero < 2:
+    if rbc is None or n_nonzero < 2 or abs(rbc) >= 1:
         return None, None
-    z = math.atanh(float(np.clip(rbc, -1 + 1e-9, 1 - 1e-9)))
+    z = math.atanh(float(rbc))
     se = math.sqrt(2 * (2 * n_nonzero + 1) / (3 * n_nonzero * (n_nonzero + 1)))
     crit = float(stats.norm.ppf((1 + level) / 2))
     return math.tanh(z - crit * se), math.tanh(z + crit * se)

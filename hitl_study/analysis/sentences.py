@@ -27,7 +27,7 @@ def _posthoc_line(entry: dict, focal: str, spec: AnalysisSpec) -> str:
         medians = ("" if entry["median_focal"] is None else
                    f"Mdn = {apa.number(entry['median_focal'])} vs "
                    f"{apa.number(entry['median_baseline'])}, ")
-        ci = "" if entry["rbc"] is None else \
+        ci = "" if entry.get("rbc_ci_low") is None else \
             f", r {apa.interval(entry['rbc_ci_low'], entry['rbc_ci_high'], entry['ci_level'])}"
         return (f"{where}: {medians}Wilcoxon {apa.wilcoxon(entry)}{ci} "
                 f"({entry['p_correction']}, n = {entry['n']}).")
@@ -118,7 +118,7 @@ def likert_sentences(results: dict, spec: AnalysisSpec) -> list[str]:
         lines.append(f"{f['item']}, {_row(spec, f['row'])}: Friedman {apa.friedman(f)} (n = {f['n']}).")
         for w in (w for w in posthoc if w["item"] == f["item"] and w["row"] == f["row"]):
             text = apa.wilcoxon(w) if w["note"] is None else w["note"]
-            ci = "" if w["note"] is not None or w.get("rbc") is None else \
+            ci = "" if w["note"] is not None or w.get("rbc_ci_low") is None else \
                 f", r {apa.interval(w['rbc_ci_low'], w['rbc_ci_high'], w['ci_level'])}"
             lines.append(f"  {focal} vs {spec.method_label(w['baseline'])}: Mdn = "
                          f"{apa.number(w['median_focal'], 1)} vs {apa.number(w['median_baseline'], 1)}, "

@@ -77,9 +77,9 @@ def _legend_head(groups: list[TableGroup]) -> str:
     return f"Over participants, {parts}."
 
 
-MAIN_TESTS = ("paired t for continuous metrics (Wilcoxon signed-rank for friedman and art_anova "
-              "metrics); success: exact McNemar per task, Wilcoxon signed-rank on per-participant "
-              "rates overall")
+MAIN_TESTS = ("continuous metrics: paired t, or Wilcoxon signed-rank where a metric's test is "
+              "friedman or art_anova; success: exact McNemar per task, Wilcoxon signed-rank on "
+              "per-participant rates overall")
 
 
 def build_table(

@@ -60,6 +60,6 @@ def test_rank_biserial_ci_fisher_z():
     # = 0.356753, 1.959964 * SE = 0.699223 -> tanh(-0.006076) = -0.00608, tanh(1.392370) = 0.88369
     low, high = rank_biserial_ci(0.6, 10, 0.95)
     assert (low, high) == pytest.approx((-0.00608, 0.88369), abs=1e-5)
-    low_all, high_all = rank_biserial_ci(1.0, 10, 0.95)  # every difference of one sign
-    assert 0 < low_all < high_all < 1
+    assert rank_biserial_ci(1.0, 10, 0.95) == (None, None)  # every difference of one sign
+    assert rank_biserial_ci(-0.6, 10, 0.95) == pytest.approx((-0.88369, 0.00608), abs=1e-5)
     assert rank_biserial_ci(0.5, 1) == (None, None)
