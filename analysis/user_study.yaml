@@ -17,11 +17,14 @@ baselines:                    # focal significantly better than ... -> mark
   - {method: point_and_go, mark: bold}
   - {method: cartesian, mark: underline}
 correction: holm              # per family: the baselines compared after one omnibus test / table row
-metrics:                      # two-way RM ANOVA method x task + paired t post-hoc tests
+completion_time: all          # or successful: failed trials dropped first (listwise RM ANOVA)
+metrics:                      # test: rm_anova (+ paired t) | friedman | art_anova (+ Wilcoxon)
   - name: completion_time
     label: Completion time (s)
     source: trials
     columns: [completion_time_s]   # failed trials keep their logged time (180 s in the original)
+    summary: mean_se               # table cells: mean_se | mean_sd | median_iqr
+    test: rm_anova
     better: lower
     decimals: 1
   - name: nasa_tlx
@@ -29,18 +32,24 @@ metrics:                      # two-way RM ANOVA method x task + paired t post-h
     source: scores
     form: nasa_tlx
     scale: tlx_raw                 # or tlx_weighted
+    summary: mean_se
+    test: rm_anova
     better: lower
     decimals: 1
   - name: resets
     label: Resets per trial
     source: trials
     columns: [resets_required, resets_requested]   # summed per trial
+    summary: mean_se
+    test: rm_anova
     better: lower
     decimals: 2
   - name: mode_switches
     label: Mode switches per trial
     source: trials
     columns: [mode_switches]
+    summary: mean_se
+    test: rm_anova
     better: lower
     decimals: 1
     table: false                   # in the bar chart, not in the table
@@ -53,6 +62,7 @@ likert:                       # Friedman + Wilcoxon signed-rank per item per tas
   items: [Confidence, Easier, Independence, Intuitive, Precision, Predictable, Undo]
   min: 1
   max: 7
+likert_table: false           # true: the items' median [IQR] table (likert_table.md|tex|csv)
 wilcoxon:                     # passed to scipy.stats.wilcoxon and written into the results
   method: asymptotic          # R's wilcox.test on tied data
   zero_method: wilcox

@@ -162,7 +162,33 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                      "wilcoxon": [], "rank_tests": {}, "assumptions": {}, "tests": {},
                      "completion_time": {"trials": spec.completion_time, "failed_dropped": 0}}
     cells: dict = {}
-    groups = []
+    groups: list[TableGroup] = []
+    _metrics(spec, trials, scores, methods, results, cells, groups)
+    _success(spec, trials, methods, tasks, results, cells, groups)
+    _likert(spec, scores, methods, results, cells)
+    if not groups and not results["friedman"]:
+        raise UserInputError("nothing to analyse: none of the spec's metrics is in the data "
+                             f"({'; '.join(results[N.SKIPPED])})")
+    table = build_table(spec, groups, tasks, methods) if groups else None
+    if table is None:
+        results[N.SKIPPED].append("results table: skipped, none of its metrics is in the data")
+    else:
+        table.footnotes = assumption_footnotes(results, spec, [g.name for g in groups])
+    likert = _likert_table(spec, results, cells, methods)
+    results[N.DROPPED] = _collect_dropped(results)
+    results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
+    results["likert_table"] = [] if likert is None else json.loads(
+        likert.frame.to_json(orient="records"))
+    metric_tasks = {name: order_levels(set(c[C.TASK]), spec.tasks) for name, c in cells.items()
+                    if name != "likert"}
+    described = descriptives({k: v for k, v in cells.items() if k != "likert"}, methods,
+                             metric_tasks)
+    return StudyStatistics(results, table, cells, methods, tasks, likert, described)
+
+
+def _metrics(spec: AnalysisSpec, trials: pd.DataFrame, scores: pd.DataFrame | None,
+             methods: list[str], results: dict, cells: dict, groups: list) -> None:
+    """Each continuous metric's cells and its ``test`` family (:func:`metric_tests.metric_tests`)."""
     timed = _timed_trials(spec, trials, results)
     for metric in spec.metrics:
         uses_time = metric.source == "trials" and C.COMPLETION_TIME_S in metric.columns
@@ -186,26 +212,6 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         if metric.table:
             groups.append(TableGroup(metric.name, metric.label, metric.decimals, mc.cells,
                                      out["posthoc"], metric.summary))
-    _success(spec, trials, methods, tasks, results, cells, groups)
-    _likert(spec, scores, methods, results, cells)
-    if not groups and not results["friedman"]:
-        raise UserInputError("nothing to analyse: none of the spec's metrics is in the data "
-                             f"({'; '.join(results[N.SKIPPED])})")
-    table = build_table(spec, groups, tasks, methods) if groups else None
-    if table is None:
-        results[N.SKIPPED].append("results table: skipped, none of its metrics is in the data")
-    else:
-        table.footnotes = assumption_footnotes(results, spec, [g.name for g in groups])
-    likert = _likert_table(spec, results, cells, methods)
-    results[N.DROPPED] = _collect_dropped(results)
-    results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
-    results["likert_table"] = [] if likert is None else json.loads(
-        likert.frame.to_json(orient="records"))
-    metric_tasks = {name: order_levels(set(c[C.TASK]), spec.tasks) for name, c in cells.items()
-                    if name != "likert"}
-    described = descriptives({k: v for k, v in cells.items() if k != "likert"}, methods,
-                             metric_tasks)
-    return StudyStatistics(results, table, cells, methods, tasks, likert, described)
 
 
 def _timed_trials(spec: AnalysisSpec, trials: pd.DataFrame, results: dict) -> pd.DataFrame:
