@@ -71,6 +71,7 @@ def _wilcoxon_rows(data: MetricData, long: pd.DataFrame) -> list[dict]:
             better = entry["rbc"] is not None and (entry["rbc"] < 0 if data.metric.better ==
                                                     "lower" else entry["rbc"] > 0)
             significant = better and entry["p_adj"] is not None and entry["p_adj"] < spec.alpha
+            entry.pop(C.ITEM)  # the rank tests' layout needs it; the entry names the metric
             entries.append({**entry, "metric": name, "better": bool(better),
                             "significant": bool(significant)})
     return entries
@@ -85,8 +86,11 @@ def _rm_anova(data: MetricData) -> dict:
 
 def _friedman(data: MetricData) -> dict:
     long = row_frame(data)
-    rows = [{**friedman(long, data.metric.name, row, data.methods), "metric": data.metric.name}
-            for row in [*data.tasks, N.OVERALL]]
+    rows = []
+    for row in [*data.tasks, N.OVERALL]:
+        entry = friedman(long, data.metric.name, row, data.methods)
+        entry.pop(C.ITEM)
+        rows.append({**entry, "metric": data.metric.name})
     return {"rank_tests": rows, "posthoc": _wilcoxon_rows(data, long)}
 
 
@@ -106,8 +110,8 @@ def metric_tests(data: MetricData) -> dict:
     -------
     dict
         ``anova`` (rm_anova / art_anova omnibus, see :func:`anova.rm_anova`; absent for
-        friedman), ``rank_tests`` (friedman: one :func:`likert.friedman` entry per row, ``item`` =
-        metric), ``posthoc`` (paired t entries for rm_anova, Wilcoxon entries otherwise) and
+        friedman), ``rank_tests`` (friedman: one :func:`likert.friedman` entry per row, with
+        ``metric`` in place of ``item``), ``posthoc`` (paired t entries for rm_anova, Wilcoxon entries otherwise) and
         ``assumptions`` (see :func:`assumptions.assumptions`, of the parametric RM ANOVA).
     """
     out = TESTS[data.metric.test](data)

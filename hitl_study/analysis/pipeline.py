@@ -295,7 +295,8 @@ def analyze(tables: StudyTables, spec: AnalysisSpec, out: str | Path, progress: 
             spec_path: str | Path | None = None) -> StudyStatistics:
     """Run the statistics and write every output into ``out``.
 
-    Writes ``results.json``, ``results.md``, ``table.md|tex|csv``, ``figures/*.png|svg|csv`` and
+    Writes ``results.json``, ``results.md``, ``table.md|tex|csv`` (``likert_table.md|tex|csv``
+    with ``likert_table: true``), ``descriptives.csv``, ``figures/*.png|svg|csv`` and
     ``report.html``.
 
     Parameters
