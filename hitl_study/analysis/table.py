@@ -147,6 +147,7 @@ def _styled(cell: str, marks: str, wrap: dict[str, str]) -> str:
 
 MD_WRAP = {"bold": "**{}**", "underline": "<u>{}</u>", "italic": "*{}*"}
 TEX_WRAP = {"bold": r"\textbf{{{}}}", "underline": r"\underline{{{}}}", "italic": r"\textit{{{}}}"}
+TEX_SYMBOLS = {"α": r"$\alpha$", "ε": r"$\varepsilon$", "×": r"$\times$"}
 _TEX_ESCAPE = {"&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$"}
 
 
@@ -206,7 +207,10 @@ def to_latex(table: ResultsTable, banner: str | None = None) -> str:
         lines.append(" & ".join([first, *values]) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}", rf"\caption{{{_tex(caption)}}}",
               r"\end{table}"]
-    return "\n".join(lines).replace("α", r"$\alpha$") + "\n"
+    text = "\n".join(lines)
+    for char, tex in TEX_SYMBOLS.items():  # the footnotes' symbols, for pdflatex too
+        text = text.replace(char, tex)
+    return text + "\n"
 
 
 def write_table(table: ResultsTable, out: Path, banner: str | None = None,

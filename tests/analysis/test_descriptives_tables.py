@@ -116,6 +116,9 @@ def test_assumptions_footnote_and_report(rich_out, example_tables):
                     f"{apa.p_value(shapiro.pvalue)} (n = 108)")
     for name in ("table.md", "table.tex", "report.html", "results.md"):
         text = (rich_out / name).read_text(encoding="utf-8")
+        if name == "table.tex":  # symbols as LaTeX
+            assert "ε" not in text and r"$\varepsilon$" in text
+            text = text.replace(r"$\varepsilon$", "ε").replace(r"$\times$", "×")
         assert shapiro_text in text, name
         if name != "results.md":
             assert "Assumptions of the RM ANOVA" in text and note in text.replace(r"\%", "%"), name
