@@ -15,6 +15,7 @@ OVERALL = "Overall"
 # result keys of results.json
 EFFECT = "effect"
 DROPPED = "dropped"
+EXCLUDED = "excluded"
 REASON = "reason"
 SKIPPED = "skipped"
 

@@ -19,6 +19,7 @@ from hitl_study.analysis.anova import paired_posthoc, rm_anova
 from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
 from hitl_study.analysis import checks
+from hitl_study.analysis.exclusions import apply_exclusions, check_exclusions
 from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
                                    synthetic_participants)
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
@@ -137,8 +138,10 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         (metric -> rm_anova result), ``posthoc`` (metric -> paired t entries), ``cochran,
         mcnemar`` (per task), ``success_overall`` (see :func:`binary.overall_success`),
         ``friedman, wilcoxon`` (Likert; lists), ``dropped`` (all tests' ``{test, participant,
-        reason}``) and ``table`` (rows of the results table).
+        reason}``), ``excluded`` (the spec's ``exclude`` entries: ``{participant, reason,
+        in_data}``, dropped before every test) and ``table`` (rows of the results table).
     """
+    tables, excluded = apply_exclusions(tables, spec)
     methods, tasks = _levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
     check_against_spec(tables, spec)
@@ -147,7 +150,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                      "baselines": baselines, "methods": methods, "tasks": tasks,
                      "n_participants": int(trials[C.PARTICIPANT].nunique()),
                      "participants": sorted(trials[C.PARTICIPANT].unique().tolist()),
-                     "synthetic": synthetic_summary(tables),
+                     "synthetic": synthetic_summary(tables), N.EXCLUDED: excluded,
                      N.SKIPPED: [], "notes": list(tables.notes), "anova": {}, "posthoc": {},
                      "cochran": [], "mcnemar": [], "success_overall": None, "friedman": [],
                      "wilcoxon": []}
@@ -317,6 +320,7 @@ def run_analysis(
     tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
     check_out_dir(out, tuple(tables.sources))
     check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
+    check_exclusions(tables, analysis_spec, spec)
     if not include_synthetic:
         tables = leave_out_synthetic(tables)
     return analyze(tables, analysis_spec, out, progress=progress, spec_path=spec)

@@ -49,6 +49,10 @@ li { margin: .15rem 0; }
 {% for heading, lines in sections %}<h3>{{ heading }}</h3><ul>{% for l in lines %}<li>{{ l }}</li>{% endfor %}</ul>{% endfor %}
 <h2>Figures</h2>
 {% for caption, body in figures %}<figure>{{ body }}<figcaption class="muted">{{ caption }}</figcaption></figure>{% endfor %}
+<h2>Excluded participants</h2>
+{% if excluded %}<table><tr><th>Participant</th><th>Reason</th></tr>
+{% for e in excluded %}<tr><td>{{ e.participant }}</td><td>{{ e.reason }}</td></tr>{% endfor %}
+</table>{% else %}<p>None: the spec excludes no one.</p>{% endif %}
 <h2>Dropped participants</h2>
 {% if dropped %}<table><tr><th>Participant</th><th>Test</th><th>Reason</th></tr>
 {% for d in dropped %}<tr><td>{{ d.participant }}</td><td>{{ d.test }}</td><td>{{ d.reason }}</td></tr>{% endfor %}
@@ -170,7 +174,7 @@ def write_outputs(stats, spec: AnalysisSpec, out: Path,
         title=spec.title, banner=synthetic_banner(results), summary=summary, notes=results[N.SKIPPED] + results["notes"],
         table_html=Markup(table_html(stats)) if stats.table is not None else "",
         legend=stats.table.legend if stats.table is not None else "",
-        sections=sections, dropped=results[N.DROPPED],
+        sections=sections, dropped=results[N.DROPPED], excluded=results.get(N.EXCLUDED, []),
         figures=[(caption, Markup(_embed(paths))) for caption, paths in drawn],
         provenance=_provenance_rows(results["provenance"]))
     (out / N.REPORT_HTML).write_text(page, encoding="utf-8")

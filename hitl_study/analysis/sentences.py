@@ -118,6 +118,9 @@ def results_markdown(results: dict, spec: AnalysisSpec) -> str:
         out += ["## Likert items", "", f"Wilcoxon signed-rank: scipy method = {w.method}, "
                 f"zero_method = {w.zero_method}, continuity correction = {w.correction}.", ""]
         out += _bullets(likert_sentences(results, spec)) + [""]
+    out += ["## Excluded participants", ""]
+    out += ([f"- {e['participant']}: {e['reason']}" for e in results.get(N.EXCLUDED, [])]
+            or ["None: the spec excludes no one."]) + [""]
     out += ["## Dropped participants", ""]
     if results[N.DROPPED]:
         out += [f"- {d['participant']} ({d['test']}): {d['reason']}" for d in results[N.DROPPED]]

@@ -97,6 +97,13 @@ class WilcoxonSpec(StrictModel):
     correction: bool = True
 
 
+class Exclusion(StrictModel):
+    """A participant left out of every test, and why (said in the report and results.json)."""
+
+    participant: str = Field(min_length=1)
+    reason: str = Field(min_length=1)
+
+
 class FiguresSpec(StrictModel):
     """Which figures to draw and how."""
 
@@ -147,6 +154,7 @@ class AnalysisSpec(StrictModel):
     likert: LikertSpec | None = LikertSpec()
     wilcoxon: WilcoxonSpec = WilcoxonSpec()
     figures: FiguresSpec = FiguresSpec()
+    exclude: tuple[Exclusion, ...] = ()
 
     @model_validator(mode="after")
     def _check_references(self) -> AnalysisSpec:
@@ -169,6 +177,9 @@ class AnalysisSpec(StrictModel):
         marks = [b.mark for b in self.baselines]
         if len(set(marks)) != len(marks):
             raise ValueError(f"each baseline needs its own mark, got {marks}")
+        excluded = [e.participant for e in self.exclude]
+        if len(set(excluded)) != len(excluded):
+            raise ValueError(f"exclude: each participant once, got {excluded}")
         for ref in (*self.figures.boxplots, *([self.figures.bars] if self.figures.bars else [])):
             if ref not in names:
                 raise ValueError(f"figures refer to metric {ref!r}, which is not in metrics {names}")
