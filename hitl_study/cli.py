@@ -40,6 +40,7 @@ COMMANDS = {
     "status": "hitl_study.commands.study",
     "survey": "hitl_study.commands.surveys",
     "analyze": "hitl_study.commands.analysis",
+    "power": "hitl_study.commands.power",
     "controllers": "hitl_study.commands.control",
     "train": "hitl_study.commands.policy",
     "synthetic-demos": "hitl_study.commands.policy",

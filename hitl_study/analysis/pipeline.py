@@ -53,7 +53,8 @@ class StudyStatistics:
     tasks: list[str] = field(default_factory=list)
 
 
-def _levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
+def study_levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
+    """Methods and tasks of the data in spec order; the focal method and baselines must be there."""
     present = set(tables.trials[C.METHOD])
     if tables.scores is not None:
         present |= set(tables.scores[C.METHOD])
@@ -142,7 +143,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         in_data}``, dropped before every test) and ``table`` (rows of the results table).
     """
     tables, excluded = apply_exclusions(tables, spec)
-    methods, tasks = _levels(tables, spec)
+    methods, tasks = study_levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
     check_against_spec(tables, spec)
     trials, scores = tables.trials, tables.scores

@@ -1,0 +1,180 @@
+"""``hitl-study power`` end to end: load and check the pilot, fit, simulate on a backend, write.
+
+:func:`run_power` checks every input (grid, spec, protocol, pilot tables, OUT) before any
+simulation starts; :func:`simulate_pilot` first runs simulated participants and exports them,
+for a model-based estimate (docs/power.md).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from hitl_study.analysis import names as N
+from hitl_study.analysis.exclusions import apply_exclusions, check_exclusions
+from hitl_study.analysis.io import StudyTables, leave_out_synthetic, load_tables
+from hitl_study.analysis.pipeline import check_against_spec, study_levels
+from hitl_study.analysis.power import (CHUNK, TARGET_POWER, check_grid, collect, power_unit,
+                                       power_units)
+from hitl_study.analysis.power_model import StudyModel, fit_study
+from hitl_study.analysis.provenance import package_versions
+from hitl_study.analysis.spec import AnalysisSpec, load_spec
+from hitl_study.atomic import check_replaceable
+from hitl_study.errors import UserInputError
+
+DEFAULT_NS = (6, 8, 10, 12, 16, 20, 24)
+
+
+def _check_fast_path(spec: AnalysisSpec, tables: StudyTables, spec_path) -> None:
+    """The simulated Wilcoxon test is scipy's asymptotic one with zeros dropped: refuse others."""
+    w = spec.wilcoxon
+    if spec.likert is None or tables.scores is None:
+        return
+    if w.method != "asymptotic" or w.zero_method != "wilcox":
+        raise UserInputError(
+            f"power simulates the Wilcoxon test with method asymptotic and zero_method wilcox "
+            f"only, the spec asks for {w.method}/{w.zero_method}", path=spec_path, key="wilcoxon")
+
+
+def _design(tables: StudyTables, spec: AnalysisSpec, protocol) -> tuple[list, list, str, int]:
+    """Methods, tasks, counterbalancing scheme and seed; the protocol's when one is given."""
+    methods, tasks = study_levels(tables, spec)
+    if protocol is None:
+        return methods, tasks, "balanced-latin-square", 0
+    from hitl_study.study.protocol import load_protocol
+
+    loaded = load_protocol(protocol, check_names=False).protocol
+    ids = [m.id for m in loaded.methods]
+    task_ids = [t.id for t in loaded.tasks]
+    stray = [m for m in methods if m not in ids] + [t for t in tasks if t not in task_ids]
+    if stray:
+        raise UserInputError(f"the pilot has {', '.join(stray)}, which the protocol does not "
+                             f"list (methods {', '.join(ids)}; tasks {', '.join(task_ids)})",
+                             path=protocol)
+    # the Latin square is over the protocol's methods in its order, as sessions draw them
+    return ([m for m in ids if m in methods], [t for t in task_ids if t in tasks],
+            loaded.counterbalancing.scheme, loaded.counterbalancing.seed)
+
+
+def _model_summary(model: StudyModel) -> dict:
+    measures = {**model.metrics, **model.likert}
+    if model.success is not None:
+        measures["success"] = model.success
+    return {name: {"kind": m.kind, "cells": m.cells.round(6).tolist(),
+                   "period": m.period.round(6).tolist(), "sd_participant": round(m.sd_participant, 6),
+                   "sd_residual": round(m.sd_residual, 6), "per_cell": m.per_cell}
+            for name, m in measures.items()}
+
+
+def load_pilot(spec: AnalysisSpec, spec_path, pilot=None, trials=None, scores=None,
+               include_synthetic: bool = False) -> tuple[StudyTables, list[dict]]:
+    """The pilot's tables, checked as ``analyze`` checks them, exclusions applied."""
+    tables = load_tables(data=pilot, trials=trials, scores=scores, include_synthetic=True)
+    check_against_spec(tables, spec)
+    check_exclusions(tables, spec, spec_path)
+    if not include_synthetic:
+        tables = leave_out_synthetic(tables)
+    return apply_exclusions(tables, spec)
+
+
+def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trials=None,
+              scores=None, ns=DEFAULT_NS, sims: int = 1000, effect_scale: float = 1.0,
+              backend: str = "local", jobs: int = 1, address: str | None = None, seed: int = 0,
+              protocol=None, include_synthetic: bool = False, label: str | None = None,
+              progress: bool = True) -> dict:
+    """Power of every test of ``spec`` at each n, from a pilot; outputs into ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output directory, replaced as a whole (new, empty or an earlier power output).
+    spec : str or Path, optional
+        Analysis spec (default: the HITL-D study's).
+    pilot, trials, scores
+        The pilot: an export directory, or trials (and scores) files, as ``analyze`` reads them.
+    ns : sequence of int
+        Study sizes (each >= 2).
+    sims : int
+        Simulated studies per n.
+    effect_scale : float
+        Multiplies the fitted method/task effects (1: the pilot's; 0: no effect, power = alpha).
+    backend, jobs, address
+        Where the simulations run (:func:`hitl_study.workflows.backends.run_units`).
+    seed : int
+        Study k of chunk c at n draws from ``numpy.random.default_rng([seed, n, c])``: the same
+        numbers on every backend.
+    protocol : str or Path, optional
+        Its methods, tasks and counterbalancing (default: balanced Latin square over the data's
+        methods in spec order).
+    label : str, optional
+        A banner for every output (``--simulate``: "model-based estimate ...").
+
+    Returns
+    -------
+    dict
+        The power.json document: ``title, label, summary, notes, grid {ns, sims, effect_scale,
+        seed, backend, chunk}, design, model, excluded, sources, versions, seconds, power`` (rows
+        of ``measure, test, effect, row, baseline, n, sims, significant, power, ci_low, ci_high``)
+        and ``smallest_n``.
+    """
+    from hitl_study.analysis.power_report import write_power_outputs
+    from hitl_study.workflows.backends import check_backend, run_units
+
+    ns = sorted(set(int(n) for n in ns))
+    check_grid(ns, sims, effect_scale)
+    check_backend(backend, address)
+    analysis_spec = load_spec(spec)
+    check_replaceable(out, legacy_markers=(N.POWER_JSON,))
+    tables, excluded = load_pilot(analysis_spec, spec, pilot, trials, scores, include_synthetic)
+    _check_fast_path(analysis_spec, tables, spec)
+    methods, tasks, scheme, scheme_seed = _design(tables, analysis_spec, protocol)
+    started = time.perf_counter()
+    model = fit_study(tables.trials, tables.scores, analysis_spec, methods, tasks, scheme,
+                      scheme_seed)
+    units = run_units(power_unit, power_units(model.scaled(effect_scale), analysis_spec, ns, sims,
+                                              seed), backend=backend, jobs=jobs, address=address,
+                      description=f"power: {sims} studies x {len(ns)} n", show_progress=progress)
+    result = collect(units)
+    n_pilot = int(tables.trials["participant"].nunique())
+    document = {
+        "title": f"{analysis_spec.title}: power by simulation", "label": label,
+        "summary": (f"Pilot of {n_pilot} participants; {sims} simulated studies per n for n = "
+                    f"{', '.join(map(str, ns))}; effect scale {effect_scale:g}; alpha "
+                    f"{analysis_spec.alpha:g}, {analysis_spec.correction} correction; focal method "
+                    f"{analysis_spec.focal}; target power {TARGET_POWER}."),
+        "notes": [*tables.notes, *model.notes],
+        "grid": {"ns": ns, "sims": sims, "effect_scale": effect_scale, "seed": seed,
+                 "backend": backend, "chunk": CHUNK},
+        "design": {"methods": methods, "tasks": tasks, "focal": analysis_spec.focal,
+                   "baselines": [b.method for b in analysis_spec.baselines],
+                   "counterbalancing": scheme, "counterbalancing_seed": scheme_seed,
+                   "alpha": analysis_spec.alpha, "correction": analysis_spec.correction,
+                   "n_pilot": n_pilot, "spec": None if spec is None else str(spec),
+                   "protocol": None if protocol is None else str(protocol)},
+        "model": _model_summary(model), N.EXCLUDED: excluded, "sources": tables.sources,
+        "versions": package_versions(),
+        "seconds": round(time.perf_counter() - started, 3),
+    }
+    write_power_outputs(result, document, Path(out))
+    return {**document, N.POWER: result.rows, N.SMALLEST_N: result.smallest_n}
+
+
+def simulate_pilot(protocol: str | Path, participants: int, data: str | Path, seed: int = 0,
+                   jobs: int = 1, backend: str = "local") -> Path:
+    """Run ``participants`` simulated participants of ``protocol`` into ``data`` and export them.
+
+    Returns
+    -------
+    Path
+        The export directory (``data/export``), the pilot of a model-based estimate.
+    """
+    from hitl_study.study.export import export_study
+    from hitl_study.study.preflight import validate_protocol
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
+    from hitl_study.workflows.simulation import simulate_study
+
+    validate_protocol(protocol, checkpoints=PolicyCheckpoints())
+    simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend)
+    export = Path(data) / "export"
+    export_study(data, export)
+    return export
