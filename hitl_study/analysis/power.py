@@ -141,7 +141,8 @@ def wilson_interval(successes: int, trials: int, level: float = 0.95) -> tuple[f
     from statsmodels.stats.proportion import proportion_confint
 
     low, high = proportion_confint(successes, trials, alpha=1 - level, method="wilson")
-    return float(low), float(high)
+    # the bounds at 0 and 1 are exact; the formula leaves rounding residue (1e-19) there
+    return (0.0 if successes == 0 else float(low)), (1.0 if successes == trials else float(high))
 
 
 @dataclass
