@@ -25,6 +25,7 @@ from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_table
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
+from hitl_study.analysis.spec_protocol import check_tables_against_protocol, spec_from_protocol
 from hitl_study.analysis.table import ResultsTable, build_table, write_table
 from hitl_study.errors import UserInputError
 
@@ -301,6 +302,14 @@ def check_out_dir(out: str | Path, inputs: tuple[str | Path, ...] = ()) -> Path:
     return out
 
 
+def resolve_spec(spec: str | Path | None, protocol: str | Path | None) -> AnalysisSpec:
+    """The spec file's (or the default) spec; with a protocol, the protocol's with the file's keys
+    on top (docs/analysis.md, "Spec from the protocol")."""
+    if protocol is None:
+        return load_spec(spec)
+    return spec_from_protocol(protocol, spec)
+
+
 def run_analysis(
     out: str | Path,
     data: str | Path | None = None,
@@ -309,17 +318,22 @@ def run_analysis(
     spec: str | Path | None = None,
     progress: bool = False,
     include_synthetic: bool = False,
+    protocol: str | Path | None = None,
 ) -> StudyStatistics:
     """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``.
 
     Everything is checked (spec, ``out``, every table value) before anything is written.
     ``include_synthetic`` keeps simulated participants (see :func:`io.load_tables`); the outputs
-    then say so in a banner.
+    then say so in a banner. ``protocol`` gives the methods, tasks, focal method and baselines
+    (:func:`spec_protocol.spec_from_protocol`; what ``spec`` sets wins) and every method and task
+    of the data must be the protocol's.
     """
-    analysis_spec = load_spec(spec)
+    analysis_spec = resolve_spec(spec, protocol)
     check_out_dir(out)
     tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
     check_out_dir(out, tuple(tables.sources))
+    if protocol is not None:
+        check_tables_against_protocol(tables, analysis_spec, protocol)
     check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
     check_exclusions(tables, analysis_spec, spec)
     if not include_synthetic:

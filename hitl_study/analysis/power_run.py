@@ -13,12 +13,12 @@ from pathlib import Path
 from hitl_study.analysis import names as N
 from hitl_study.analysis.exclusions import apply_exclusions, check_exclusions
 from hitl_study.analysis.io import StudyTables, leave_out_synthetic, load_tables
-from hitl_study.analysis.pipeline import check_against_spec, study_levels
+from hitl_study.analysis.pipeline import check_against_spec, resolve_spec, study_levels
 from hitl_study.analysis.power import (CHUNK, TARGET_POWER, check_grid, collect, power_unit,
                                        power_units)
 from hitl_study.analysis.power_model import StudyModel, fit_study
 from hitl_study.analysis.provenance import package_versions
-from hitl_study.analysis.spec import AnalysisSpec, load_spec
+from hitl_study.analysis.spec import AnalysisSpec
 from hitl_study.atomic import check_replaceable
 from hitl_study.errors import UserInputError
 
@@ -104,8 +104,8 @@ def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trial
         Study k of chunk c at n draws from ``numpy.random.default_rng([seed, n, c])``: the same
         numbers on every backend.
     protocol : str or Path, optional
-        Its methods, tasks and counterbalancing (default: balanced Latin square over the data's
-        methods in spec order).
+        Its methods, tasks, focal method and counterbalancing, as ``analyze --protocol`` takes
+        them (default: balanced Latin square over the data's methods in spec order).
     label : str, optional
         A banner for every output (``--simulate``: "model-based estimate ...").
 
@@ -123,7 +123,7 @@ def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trial
     ns = sorted(set(int(n) for n in ns))
     check_grid(ns, sims, effect_scale)
     check_backend(backend, address)
-    analysis_spec = load_spec(spec)
+    analysis_spec = resolve_spec(spec, protocol)
     check_replaceable(out, legacy_markers=(N.POWER_JSON,))
     tables, excluded = load_pilot(analysis_spec, spec, pilot, trials, scores, include_synthetic)
     _check_fast_path(analysis_spec, tables, spec)

@@ -21,6 +21,9 @@ def analyze(
                                        "(optional)."),
     spec: Path | None = typer.Option(None, "--spec", help="Analysis spec YAML (default: the "
                                      "HITL-D study, as analysis/user_study.yaml)."),
+    protocol: Path | None = typer.Option(None, "--protocol", help="Protocol YAML: methods, "
+                                         "tasks, focal method and baselines from it (a --spec "
+                                         "overrides what it sets)."),
     include_synthetic: bool = typer.Option(
         False, "--include-synthetic", help="Analyse synthetic (simulated) participants too; "
         "every output then says so in a banner. Without it their rows are left out."),
@@ -35,7 +38,7 @@ def analyze(
 
     console = Console(stderr=True)
     stats = run_analysis(out, data=data, trials=trials, scores=scores, spec=spec, progress=True,
-                         include_synthetic=include_synthetic)
+                         include_synthetic=include_synthetic, protocol=protocol)
     results = stats.results
     banner = synthetic_banner(results)
     if banner:

@@ -142,6 +142,9 @@ class Protocol(StrictModel):
         Control rate of the trial loop; completion time is counted in control ticks.
     seed : int
         Seeds every session's draws together with the participant id.
+    focal : str, optional
+        The method the analysis compares with the others (``analyze --protocol``); default: the
+        first shared-control method (docs/analysis.md, "Spec from the protocol").
     participant_id_pattern : str
         Regular expression every participant id must match in full (after NFKC normalisation;
         at most 64 characters in any case).
@@ -161,6 +164,7 @@ class Protocol(StrictModel):
     counterbalancing: Counterbalancing = Field(default_factory=Counterbalancing)
     control_hz: float = _finite(30.0, ge=1, le=1000)
     seed: Seed = 0
+    focal: Name | None = None
     participant_id_pattern: Annotated[str, Field(min_length=1, max_length=500)] = (
         DEFAULT_PARTICIPANT_ID_PATTERN)
 
@@ -172,6 +176,15 @@ class Protocol(StrictModel):
         except re.error as exc:
             raise ValueError(f"not a regular expression ({exc})") from None
         return pattern
+
+    @field_validator("focal")
+    @classmethod
+    def _focal_is_a_method(cls, focal: str | None, info: Any) -> str | None:
+        methods = [m.id for m in info.data.get("methods") or []]
+        if focal is not None and methods and focal not in methods:
+            raise ValueError(f"focal {focal!r} is not a method of this protocol (methods: "
+                             f"{', '.join(methods)})")
+        return focal
 
     @field_validator("participant_form", mode="before")
     @classmethod
