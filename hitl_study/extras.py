@@ -20,6 +20,7 @@ EXTRA_OF_MODULE = {
     "fpsample": "policy",
     "pygame": "gamepad",
     "ray": "ray",
+    "openpyxl": "xlsx",
 }
 
 

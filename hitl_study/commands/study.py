@@ -135,7 +135,9 @@ def export(
     data: Path = DATA_OPTION,
     out: Path = typer.Option(None, "--out", help="Output directory (default DATA/export); "
                              "replaced as a whole, so new, empty or an earlier export."),
-    fmt: str = typer.Option("csv", "--format", help="csv or parquet."),
+    fmt: str = typer.Option("csv", "--format", help="csv or parquet (tidy tables), wide (one "
+                            "row per participant, for JASP/SPSS/R) or xlsx (the tidy tables as "
+                            "sheets; the xlsx extra)."),
 ) -> None:
     """Write tidy tables (trials, answers, scores, sessions, methods) and a data dictionary.
 

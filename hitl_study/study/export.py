@@ -22,10 +22,14 @@ from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.csv_safe import write_csv
 from hitl_study.errors import UserInputError
 from hitl_study.portable import without_absolute_paths
+from hitl_study.study.export_formats import wide_table, write_xlsx
 from hitl_study.study.store import Store, now_iso
 from hitl_study.types import SessionStatus
 
-FORMATS = ("csv", "parquet")
+FORMATS = ("csv", "parquet", "wide", "xlsx")
+WIDE_FILE = "wide.csv"
+WIDE_DICTIONARY_FILE = "wide_dictionary.csv"
+XLSX_FILE = "study.xlsx"
 # the sessions' statuses as the dictionary words them: "running, interrupted, completed or withdrawn"
 _STATUS_WORDS = ", ".join(list(SessionStatus)[:-1]) + f" or {list(SessionStatus)[-1]}"
 DICTIONARY_FILE = "data_dictionary.csv"
@@ -216,7 +220,9 @@ def _like_the_csv(frame: pd.DataFrame) -> pd.DataFrame:
 def _check_inputs(data_dir: Path, fmt: str, out: Path) -> None:
     check_replaceable(out, legacy_markers=(DICTIONARY_FILE,))  # before the store is opened
     if fmt not in FORMATS:
-        raise UserInputError(f"--format {fmt!r}: expected {' or '.join(FORMATS)}")
+        raise UserInputError(f"--format {fmt!r}: expected {', '.join(FORMATS)}")
+    if fmt == "xlsx":
+        import openpyxl  # noqa: F401  (a missing extra is named in one line, before any work)
 
 
 def read_tables(store: Store) -> dict[str, pd.DataFrame]:
@@ -224,6 +230,39 @@ def read_tables(store: Store) -> dict[str, pd.DataFrame]:
     return {"trials": trials_table(store), "answers": answers_table(store),
             "scores": scores_table(store), "sessions": sessions_table(store),
             "methods": methods_table(store)}
+
+
+def _write_tidy(tables: dict, dictionary: pd.DataFrame, tmp: Path, fmt: str) -> dict:
+    """``<table>.csv`` (formula-safe) or ``<table>.parquet`` (the CSV's dtypes) per table."""
+    written = {}
+    for name, frame in tables.items():
+        path = tmp / f"{name}.{fmt}"
+        if fmt == "csv":
+            write_csv(frame, path)
+        else:
+            _like_the_csv(frame).to_parquet(path, index=False)
+        written[name] = (path, len(frame))
+    return written
+
+
+def _write_wide(tables: dict, dictionary: pd.DataFrame, tmp: Path, fmt: str) -> dict:
+    """wide.csv (one row per participant) and wide_dictionary.csv (what each column is)."""
+    wide, about = wide_table(tables["trials"], tables["scores"])
+    write_csv(wide, tmp / WIDE_FILE)
+    write_csv(about, tmp / WIDE_DICTIONARY_FILE)
+    return {"wide": (tmp / WIDE_FILE, len(wide)),
+            "wide_dictionary": (tmp / WIDE_DICTIONARY_FILE, len(about))}
+
+
+def _write_workbook(tables: dict, dictionary: pd.DataFrame, tmp: Path, fmt: str) -> dict:
+    """study.xlsx: one sheet per tidy table plus the data dictionary."""
+    write_xlsx({**tables, "data_dictionary": dictionary}, tmp / XLSX_FILE)
+    return {"xlsx": (tmp / XLSX_FILE, sum(len(f) for f in tables.values()))}
+
+
+#: --format -> the function writing that layout's files into the new export directory
+WRITERS = {"csv": _write_tidy, "parquet": _write_tidy, "wide": _write_wide,
+           "xlsx": _write_workbook}
 
 
 def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: str = "csv") -> dict:
@@ -236,15 +275,18 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
     out_dir : str or Path, optional
         Where to write; defaults to ``data_dir / "export"``. Replaced as a whole, so it must be
         new, empty or an earlier export.
-    fmt : {"csv", "parquet"}
+    fmt : {"csv", "parquet", "wide", "xlsx"}
         ``csv``: ``<table>.csv`` with formula-safe text cells (:mod:`hitl_study.csv_safe`).
         ``parquet``: ``<table>.parquet`` with the columns and dtypes that reading the CSV gives.
-        The data dictionary is CSV either way.
+        ``wide``: ``wide.csv``, one row per participant, and ``wide_dictionary.csv``
+        (:mod:`hitl_study.study.export_formats`). ``xlsx``: ``study.xlsx``, the tidy tables as
+        sheets (the ``xlsx`` extra). The data dictionary is CSV every time.
 
     Returns
     -------
     dict
-        Table name -> written path, plus ``rows`` (table name -> row count).
+        Table (or file) name -> written path, plus ``rows`` (name -> row count; for xlsx the
+        rows of all sheets).
 
     Raises
     ------
@@ -264,14 +306,9 @@ def export_study(data_dir: str | Path, out_dir: str | Path | None = None, fmt: s
     )
     written: dict = {"rows": {}}
     with replace_dir_atomically(out, legacy_markers=(DICTIONARY_FILE,)) as tmp:
-        for name, frame in tables.items():
-            path = tmp / f"{name}.{fmt}"
-            if fmt == "csv":
-                write_csv(frame, path)
-            else:
-                _like_the_csv(frame).to_parquet(path, index=False)
+        for name, (path, rows) in WRITERS[fmt](tables, dictionary, tmp, fmt).items():
             written[name] = str(out / path.name)
-            written["rows"][name] = len(frame)
+            written["rows"][name] = rows
         write_csv(dictionary, tmp / DICTIONARY_FILE)
         (tmp / PROVENANCE_FILE).write_text(json.dumps(provenance, indent=2), encoding="utf-8")
     written["data_dictionary"] = str(out / DICTIONARY_FILE)
