@@ -180,10 +180,10 @@ def test_power_cli_outputs(example_export, tmp_path):
     for name in ("power.csv", "power.html", "figures/power_curve.png",
                  "figures/power_curve.svg", "figures/power_curve.csv"):
         assert (out / name).is_file(), name
-    # the same seed gives the same numbers
+    # the same seed gives the same numbers, in worker processes too
     again = tmp_path / "again"
     assert run_cli("power", "--pilot", example_export, "--include-synthetic", "--n", "6,12",
-                   "--sims", "300", "--seed", "3", "--out", again) == 0
+                   "--sims", "300", "--seed", "3", "--jobs", "2", "--out", again) == 0
     assert json.loads((again / "power.json").read_text(encoding="utf-8"))["power"] == rows
 
 

@@ -1,0 +1,50 @@
+"""``power --simulate``: simulated participants first, then the power analysis on them, labelled
+a model-based estimate. Runs the simulator (a few short trials)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.analysis.conftest import run_cli
+
+pytest.importorskip("pybullet")
+
+PROTOCOL = """\
+study: tiny_power
+methods:
+  - controller: cartesian
+  - controller: hitl_oracle
+tasks:
+  - task: shape_match
+trials_per_block: 1
+familiarization_s: 0
+trial_timeout_s: 8
+counterbalancing:
+  scheme: balanced-latin-square
+"""
+
+
+def test_simulate_then_power_is_a_model_based_estimate(tmp_path):
+    protocol = tmp_path / "tiny.yaml"
+    protocol.write_text(PROTOCOL, encoding="utf-8")
+    out = tmp_path / "power"
+    assert run_cli("power", "--simulate", protocol, "--participants", "3", "--data",
+                   tmp_path / "study", "--n", "4", "--sims", "50", "--out", out) == 0
+    document = json.loads((out / "power.json").read_text(encoding="utf-8"))
+    assert document["label"].startswith("model-based estimate")
+    assert document["design"]["n_pilot"] == 3
+    # the focal method is the shared-control one, found from its controller
+    assert document["design"]["focal"] == "hitl_oracle"
+    assert document["design"]["methods"] == ["cartesian", "hitl_oracle"]
+    assert {r["measure"] for r in document["power"]} >= {"completion_time", "success"}
+    assert "model-based estimate" in (out / "power.html").read_text(encoding="utf-8")
+    assert (tmp_path / "study" / "export" / "trials.csv").is_file()
+
+
+def test_simulate_needs_participants(tmp_path, capsys):
+    protocol = tmp_path / "tiny.yaml"
+    protocol.write_text(PROTOCOL, encoding="utf-8")
+    assert run_cli("power", "--simulate", protocol, "--out", tmp_path / "o") == 2
+    assert capsys.readouterr().err.strip() == "error: --simulate needs --participants N"
