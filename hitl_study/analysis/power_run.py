@@ -66,6 +66,32 @@ def _model_summary(model: StudyModel) -> dict:
             for name, m in measures.items()}
 
 
+def _document(spec: AnalysisSpec, tables: StudyTables, model: StudyModel, excluded: list,
+              ns: list[int], sims: int, effect_scale: float, seed: int, backend: str, spec_path,
+              protocol, label: str | None, design: tuple) -> dict:
+    """power.json without the results: what was asked, the design, the fitted model."""
+    methods, tasks, scheme, scheme_seed = design
+    n_pilot = int(tables.trials["participant"].nunique())
+    return {
+        "title": f"{spec.title}: power by simulation", "label": label,
+        "summary": (f"Pilot of {n_pilot} participants; {sims} simulated studies per n for n = "
+                    f"{', '.join(map(str, ns))}; effect scale {effect_scale:g}; alpha "
+                    f"{spec.alpha:g}, {spec.correction} correction; focal method {spec.focal}; "
+                    f"target power {TARGET_POWER}."),
+        "notes": [*tables.notes, *model.notes],
+        "grid": {"ns": ns, "sims": sims, "effect_scale": effect_scale, "seed": seed,
+                 "backend": backend, "chunk": CHUNK},
+        "design": {"methods": methods, "tasks": tasks, "focal": spec.focal,
+                   "baselines": [b.method for b in spec.baselines],
+                   "counterbalancing": scheme, "counterbalancing_seed": scheme_seed,
+                   "alpha": spec.alpha, "correction": spec.correction, "n_pilot": n_pilot,
+                   "spec": None if spec_path is None else str(spec_path),
+                   "protocol": None if protocol is None else str(protocol)},
+        "model": _model_summary(model), N.EXCLUDED: excluded, "sources": tables.sources,
+        "versions": package_versions(),
+    }
+
+
 def load_pilot(spec: AnalysisSpec, spec_path, pilot=None, trials=None, scores=None,
                include_synthetic: bool = False) -> tuple[StudyTables, list[dict]]:
     """The pilot's tables, checked as ``analyze`` checks them, exclusions applied."""
@@ -135,26 +161,9 @@ def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trial
                                               seed), backend=backend, jobs=jobs, address=address,
                       description=f"power: {sims} studies x {len(ns)} n", show_progress=progress)
     result = collect(units)
-    n_pilot = int(tables.trials["participant"].nunique())
-    document = {
-        "title": f"{analysis_spec.title}: power by simulation", "label": label,
-        "summary": (f"Pilot of {n_pilot} participants; {sims} simulated studies per n for n = "
-                    f"{', '.join(map(str, ns))}; effect scale {effect_scale:g}; alpha "
-                    f"{analysis_spec.alpha:g}, {analysis_spec.correction} correction; focal method "
-                    f"{analysis_spec.focal}; target power {TARGET_POWER}."),
-        "notes": [*tables.notes, *model.notes],
-        "grid": {"ns": ns, "sims": sims, "effect_scale": effect_scale, "seed": seed,
-                 "backend": backend, "chunk": CHUNK},
-        "design": {"methods": methods, "tasks": tasks, "focal": analysis_spec.focal,
-                   "baselines": [b.method for b in analysis_spec.baselines],
-                   "counterbalancing": scheme, "counterbalancing_seed": scheme_seed,
-                   "alpha": analysis_spec.alpha, "correction": analysis_spec.correction,
-                   "n_pilot": n_pilot, "spec": None if spec is None else str(spec),
-                   "protocol": None if protocol is None else str(protocol)},
-        "model": _model_summary(model), N.EXCLUDED: excluded, "sources": tables.sources,
-        "versions": package_versions(),
-        "seconds": round(time.perf_counter() - started, 3),
-    }
+    document = _document(analysis_spec, tables, model, excluded, ns, sims, effect_scale, seed,
+                         backend, spec, protocol, label, (methods, tasks, scheme, scheme_seed))
+    document["seconds"] = round(time.perf_counter() - started, 3)
     write_power_outputs(result, document, Path(out))
     return {**document, N.POWER: result.rows, N.SMALLEST_N: result.smallest_n}
 
