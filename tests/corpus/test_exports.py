@@ -68,10 +68,10 @@ def _with(tmp_path: Path, kind: str) -> Path:
     raise AssertionError(kind)
 
 
-@pytest.mark.parametrize("fmt", ["xlsx", "CSV", "", "csv,parquet", "json", "../csv"])
+@pytest.mark.parametrize("fmt", ["sav", "XLSX", "CSV", "", "csv,parquet", "json", "../csv"])
 def test_a_bad_format(fmt, study, tmp_path, capsys):
     assert_refused(["export", "--data", study, "--out", tmp_path / "o", "--format", fmt], capsys,
-                   mentions=("--format", "expected csv or parquet"))
+                   mentions=("--format", "expected csv, parquet, wide, xlsx"))
     assert not (tmp_path / "o").exists()
 
 
