@@ -186,6 +186,19 @@ def _score_values(scores: pd.DataFrame | None, form: str, scale: str,
     return rows.merge(positions, on=[C.PARTICIPANT, C.METHOD], how="left")
 
 
+def _fit_into(models: dict, notes: list, rows: pd.DataFrame, name: str, methods: list[str],
+              tasks: list[str], kind: str = CONTINUOUS,
+              bounds: tuple[float, float] | None = None) -> None:
+    """Fit one measure into ``models``; a model that cannot be fitted is skipped, said in notes."""
+    try:
+        models[name], fit_notes = fit_continuous(rows, name, methods, tasks, kind, bounds)
+    except (np.linalg.LinAlgError, ValueError) as exc:  # e.g. a cell no participant has
+        notes.append(f"{name}: the mixed model cannot be fitted ({str(exc).splitlines()[0]}); "
+                     "no power computed")
+        return
+    notes.extend(fit_notes)
+
+
 def fit_study(trials: pd.DataFrame, scores: pd.DataFrame | None, spec: AnalysisSpec,
               methods: list[str], tasks: list[str], scheme: str = "balanced-latin-square",
               scheme_seed: int = 0) -> StudyModel:
@@ -205,15 +218,13 @@ def fit_study(trials: pd.DataFrame, scores: pd.DataFrame | None, spec: AnalysisS
         if rows is None or rows[N.VALUE].isna().all():
             notes.append(f"{metric.label}: not in the pilot data, no power computed")
             continue
-        metrics[metric.name], fit_notes = fit_continuous(rows, metric.name, methods, tasks)
-        notes += fit_notes
+        _fit_into(metrics, notes, rows, metric.name, methods, tasks)
     if spec.likert is not None:
         for item in spec.likert.items:
             rows = _score_values(scores, spec.likert.form, item, positions)
             if rows is not None:
-                likert[item], fit_notes = fit_continuous(
-                    rows, item, methods, tasks, ORDINAL, (spec.likert.min, spec.likert.max))
-                notes += fit_notes
+                _fit_into(likert, notes, rows, item, methods, tasks, ORDINAL,
+                          (spec.likert.min, spec.likert.max))
     success = None
     if spec.success is not None and spec.success.column in trials.columns:
         success = fit_success(trials, spec.success.column, methods, tasks)

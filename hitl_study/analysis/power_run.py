@@ -100,7 +100,12 @@ def load_pilot(spec: AnalysisSpec, spec_path, pilot=None, trials=None, scores=No
     check_exclusions(tables, spec, spec_path)
     if not include_synthetic:
         tables = leave_out_synthetic(tables)
-    return apply_exclusions(tables, spec)
+    tables, excluded = apply_exclusions(tables, spec)
+    people = tables.trials["participant"].nunique()
+    if people < 2:  # the participant variance needs two at least
+        raise UserInputError(f"the pilot has {people} participant(s); the model needs at least 2",
+                             path=tables.origin("trials").path)
+    return tables, excluded
 
 
 def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trials=None,

@@ -218,3 +218,15 @@ def test_power_missing_pilot_and_mismatches(example_export, tmp_path, capsys):
     assert len(err.splitlines()) == 1
     assert err.startswith(f"error: {protocol}: the pilot has point_and_go, screwdriver, "
                           "shape_match, which the protocol does not list")
+
+
+def test_a_pilot_of_one_participant_is_refused(example_export, tmp_path, capsys):
+    import pandas as pd
+
+    trials = pd.read_csv(example_export / "trials.csv")
+    trials[trials["participant"] == "P01"].to_csv(tmp_path / "trials.csv", index=False)
+    assert run_cli("power", "--trials", tmp_path / "trials.csv", "--include-synthetic",
+                   "--out", tmp_path / "o") == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: {tmp_path / 'trials.csv'}: the pilot has 1 participant(s); the model needs at "
+        "least 2")
