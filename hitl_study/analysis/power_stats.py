@@ -133,7 +133,8 @@ def paired_t(focal: np.ndarray, baseline: np.ndarray) -> tuple[np.ndarray, np.nd
     diff = focal - baseline
     n = diff.shape[-1]
     mean = diff.mean(axis=-1)
-    spread = np.ptp(diff, axis=-1)
+    # the pipeline's test: every difference within 1e-12 (relative) of the first
+    spread = np.abs(diff - diff[..., :1]).max(axis=-1)
     constant = spread <= 1e-12 * np.maximum(1.0, np.abs(diff).max(axis=-1))
     with np.errstate(invalid="ignore", divide="ignore"):
         t = mean / (diff.std(axis=-1, ddof=1) / np.sqrt(n))

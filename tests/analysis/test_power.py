@@ -64,6 +64,21 @@ def test_fast_tests_equal_the_pipeline_on_simulated_studies(n):
                 assert bool(test["significant"][i]) == significant, key
 
 
+def test_fast_tests_equal_the_pipeline_with_one_task():
+    # one task: the pipeline's one-way ANOVA (method only) and the task row plus Overall
+    model = _one_way([0.0, 0.3, 0.5], 0.6, 1.0)
+    spec = _spec(model)
+    sim = simulate(model, 6, 4, np.random.default_rng(12))
+    fast = study_tests(sim, model, spec)
+    assert [t["effect"] for t in fast] == ["method", "m2 vs m0", "m2 vs m0"]
+    for i in range(4):
+        trials, _ = study_tables(sim, i, model, spec)
+        expected = _pipeline_values(run_statistics(StudyTables(trials), spec).results)
+        for test in fast:
+            key = tuple(test[k] for k in ("measure", "test", "effect", "row", "baseline"))
+            assert test["p"][i] == pytest.approx(expected[key][0], rel=1e-9), key
+
+
 def _one_way(means: list[float], sd_participant: float, sd_residual: float) -> StudyModel:
     cells = np.array(means, dtype=float)[:, None]
     metric = MeasureModel("time", CONTINUOUS, cells, np.zeros(len(means)), sd_participant,
