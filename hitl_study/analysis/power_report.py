@@ -37,6 +37,8 @@ figure svg, figure img { max-width: 100%; height: auto; }
 {% if banner %}<p class="banner" role="alert">{{ banner }}</p>{% endif %}
 <p>{{ summary }}</p>
 {% if notes %}<ul class="muted">{% for n in notes %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
+{% if excluded %}<p>Excluded from the pilot (the spec's <code>exclude</code>):</p><ul>
+{% for e in excluded %}<li>{{ e.participant }}: {{ e.reason }}</li>{% endfor %}</ul>{% endif %}
 <h2>Power per effect</h2>
 <p class="muted">Share of simulated studies in which the test is significant (post-hoc tests:
 adjusted p below alpha and in the focal method's favour), with its Wilson 95 % interval. Bold:
@@ -129,7 +131,7 @@ def write_power_outputs(result: PowerResult, document: dict, out: Path) -> list[
         svg = (work / N.FIGURES_DIR / f"{N.POWER_CURVE}.svg").read_text(encoding="utf-8")
         page = jinja2.Template(TEMPLATE, autoescape=True).render(
             title=document["title"], banner=document.get("label"), summary=document["summary"],
-            notes=document["notes"], ns=ns, target=TARGET_POWER,
+            notes=document["notes"], excluded=document.get(N.EXCLUDED, []), ns=ns, target=TARGET_POWER,
             table=_table_rows(frame, smallest, ns), figure=Markup(svg[svg.find("<svg"):]),
             model=[(k, json.dumps(v)) for k, v in document["model"].items()])
         (work / N.POWER_HTML).write_text(page, encoding="utf-8")

@@ -245,3 +245,16 @@ def test_a_pilot_of_one_participant_is_refused(example_export, tmp_path, capsys)
     assert capsys.readouterr().err.strip() == (
         f"error: {tmp_path / 'trials.csv'}: the pilot has 1 participant(s); the model needs at "
         "least 2")
+
+
+def test_power_applies_the_spec_exclusions(example_export, tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("exclude:\n  - {participant: P02, reason: pilot run of the experimenter}\n",
+                    encoding="utf-8")
+    out = tmp_path / "power"
+    assert run_cli("power", "--pilot", example_export, "--include-synthetic", "--spec", spec,
+                   "--n", "6", "--sims", "20", "--out", out) == 0
+    document = json.loads((out / "power.json").read_text(encoding="utf-8"))
+    assert document["design"]["n_pilot"] == 11
+    assert document["excluded"][0]["participant"] == "P02"
+    assert "P02: pilot run of the experimenter" in (out / "power.html").read_text(encoding="utf-8")
