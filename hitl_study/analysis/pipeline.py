@@ -25,7 +25,8 @@ from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_table
 from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
-from hitl_study.analysis.spec_protocol import check_tables_against_protocol, spec_from_protocol
+from hitl_study.analysis.spec_protocol import (check_tables_against_protocol, protocol_hash_note,
+                                               spec_from_protocol)
 from hitl_study.analysis.table import ResultsTable, build_table, write_table
 from hitl_study.errors import UserInputError
 
@@ -334,6 +335,8 @@ def run_analysis(
     check_out_dir(out, tuple(tables.sources))
     if protocol is not None:
         check_tables_against_protocol(tables, analysis_spec, protocol)
+        note = protocol_hash_note(tables, protocol)
+        tables.notes.extend([note] if note else [])
     check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
     check_exclusions(tables, analysis_spec, spec)
     if not include_synthetic:

@@ -150,3 +150,20 @@ def check_tables_against_protocol(tables: StudyTables, spec: AnalysisSpec,
                     f"{column} {', '.join(stray)} is not in the protocol "
                     f"{Path(protocol_path).name} ({', '.join(sorted(known))})",
                     path=tables.origin(name).path)
+
+
+def protocol_hash_note(tables: StudyTables, protocol_path: str | Path) -> str | None:
+    """A note when the export's sessions ran under another version of the protocol file.
+
+    The export's provenance lists the SHA-256 of every protocol its sessions started with; a
+    protocol given to the analysis that is none of them (edited since, or another study's) is
+    said once in the outputs. None when they match or the export records no hash.
+    """
+    recorded = (tables.provenance or {}).get("protocol_hash")
+    if not recorded:
+        return None
+    loaded = load_protocol(protocol_path, check_names=False)
+    if loaded.sha256 in str(recorded).split(","):
+        return None
+    return (f"the protocol {Path(protocol_path).name} is not the file the sessions ran with "
+            f"(SHA-256 {loaded.sha256[:12]}... not in the export's {str(recorded)[:12]}...)")

@@ -101,6 +101,9 @@ def test_analyze_with_protocol(example_export, tmp_path):
     results = read_results(out)
     assert results["title"] == "hitl_d_user_study" and results["focal"] == "hitl_d"
     assert results["baselines"] == ["point_and_go", "cartesian"]
+    # the example export records a made-up protocol hash: the analysis says it differs
+    assert any(n.startswith("the protocol hitl_d_user_study.yaml is not the file the sessions "
+                            "ran with") for n in results["notes"])
 
 
 def test_data_with_a_method_the_protocol_lacks(example_export, tmp_path, capsys):
@@ -121,3 +124,20 @@ def test_spec_focal_not_in_protocol_names_its_line(tmp_path):
     assert error.value.one_line() == (
         f"{spec_path}:2: focal: 'teleporter' is not in the protocol hitl_d_user_study.yaml "
         "(expected one of cartesian, point_and_go, hitl_d)")
+
+
+def test_no_note_when_the_export_ran_this_protocol(example_export, tmp_path):
+    import hashlib
+    import json
+    import shutil
+
+    export = tmp_path / "export"
+    shutil.copytree(example_export, export)
+    digest = hashlib.sha256(STUDY.read_bytes()).hexdigest()
+    (export / "provenance.json").write_text(json.dumps({"protocol_hash": f"abc,{digest}"}),
+                                            encoding="utf-8")
+    out = tmp_path / "out"
+    assert run_cli("analyze", "--data", export, "--protocol", STUDY, "--out", out,
+                   "--include-synthetic") == 0
+    assert not any("is not the file the sessions ran with" in n
+                   for n in read_results(out)["notes"])
