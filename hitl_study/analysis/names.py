@@ -15,6 +15,7 @@ OVERALL = "Overall"
 # result keys of results.json
 EFFECT = "effect"
 DROPPED = "dropped"
+EXCLUDED = "excluded"
 REASON = "reason"
 SKIPPED = "skipped"
 
@@ -40,3 +41,16 @@ DESCRIPTIVES_CSV = "descriptives.csv"
 
 # likert_table: true writes the Likert items' median [IQR] table beside the main one
 LIKERT_TABLE_STEM = "likert_table"
+
+# power analysis: columns of power.csv and keys of power.json
+N = "n"
+SIMS = "sims"
+SIGNIFICANT = "significant"
+POWER = "power"
+CI_LOW = "ci_low"
+CI_HIGH = "ci_high"
+SMALLEST_N = "smallest_n"
+POWER_JSON = "power.json"
+POWER_CSV = "power.csv"
+POWER_HTML = "power.html"
+POWER_CURVE = "power_curve"

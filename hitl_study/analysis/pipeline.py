@@ -18,6 +18,7 @@ from hitl_study.atomic import check_replaceable, replace_dir_atomically
 from hitl_study.analysis.binary import cochran_q, mcnemar_posthoc, overall_success, success_cells
 from hitl_study.analysis.cells import metric_cells
 from hitl_study.analysis import checks
+from hitl_study.analysis.exclusions import apply_exclusions, check_exclusions
 from hitl_study.analysis.io import (StudyTables, leave_out_synthetic, load_tables,
                                    synthetic_participants)
 from hitl_study.analysis.descriptives import descriptives
@@ -26,6 +27,8 @@ from hitl_study.analysis.likert import friedman, likert_cells, wilcoxon_posthoc
 from hitl_study.analysis.metric_tests import MetricData, metric_tests
 from hitl_study.analysis.provenance import analysis_provenance
 from hitl_study.analysis.spec import AnalysisSpec, load_spec, order_levels
+from hitl_study.analysis.spec_protocol import (check_tables_against_protocol, protocol_hash_note,
+                                               spec_from_protocol)
 from hitl_study.analysis.table import ResultsTable, TableGroup, build_table
 from hitl_study.errors import UserInputError
 
@@ -60,7 +63,8 @@ class StudyStatistics:
     descriptives: pd.DataFrame | None = None
 
 
-def _levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
+def study_levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
+    """Methods and tasks of the data in spec order; the focal method and baselines must be there."""
     present = set(tables.trials[C.METHOD])
     if tables.scores is not None:
         present |= set(tables.scores[C.METHOD])
@@ -145,10 +149,12 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         (metric -> rm_anova result), ``posthoc`` (metric -> paired t entries), ``cochran,
         mcnemar`` (per task), ``success_overall`` (see :func:`binary.overall_success`),
         ``friedman, wilcoxon`` (Likert; lists), ``dropped`` (all tests' ``{test, participant,
-        reason}``), ``table`` (rows of the results table) and ``likert_table`` (its rows, or
-        ``[]``).
+        reason}``), ``excluded`` (the spec's ``exclude`` entries: ``{participant, reason,
+        in_data}``, dropped before every test), ``table`` (rows of the results table) and
+        ``likert_table`` (its rows, or ``[]``).
     """
-    methods, tasks = _levels(tables, spec)
+    tables, excluded = apply_exclusions(tables, spec)
+    methods, tasks = study_levels(tables, spec)
     baselines = [b.method for b in spec.baselines]
     check_against_spec(tables, spec)
     trials, scores = tables.trials, tables.scores
@@ -156,7 +162,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                      "baselines": baselines, "methods": methods, "tasks": tasks,
                      "n_participants": int(trials[C.PARTICIPANT].nunique()),
                      "participants": sorted(trials[C.PARTICIPANT].unique().tolist()),
-                     "synthetic": synthetic_summary(tables),
+                     "synthetic": synthetic_summary(tables), N.EXCLUDED: excluded,
                      N.SKIPPED: [], "notes": list(tables.notes), "anova": {}, "posthoc": {},
                      "cochran": [], "mcnemar": [], "success_overall": None, "friedman": [],
                      "wilcoxon": [], "rank_tests": {}, "assumptions": {}, "tests": {},
@@ -356,6 +362,14 @@ def check_out_dir(out: str | Path, inputs: tuple[str | Path, ...] = ()) -> Path:
     return out
 
 
+def resolve_spec(spec: str | Path | None, protocol: str | Path | None) -> AnalysisSpec:
+    """The spec file's (or the default) spec; with a protocol, the protocol's with the file's keys
+    on top (docs/analysis.md, "Spec from the protocol")."""
+    if protocol is None:
+        return load_spec(spec)
+    return spec_from_protocol(protocol, spec)
+
+
 def run_analysis(
     out: str | Path,
     data: str | Path | None = None,
@@ -364,18 +378,26 @@ def run_analysis(
     spec: str | Path | None = None,
     progress: bool = False,
     include_synthetic: bool = False,
+    protocol: str | Path | None = None,
 ) -> StudyStatistics:
     """Load an exported study (directory or files) and a spec, and :func:`analyze` it into ``out``.
 
     Everything is checked (spec, ``out``, every table value) before anything is written.
     ``include_synthetic`` keeps simulated participants (see :func:`io.load_tables`); the outputs
-    then say so in a banner.
+    then say so in a banner. ``protocol`` gives the methods, tasks, focal method and baselines
+    (:func:`spec_protocol.spec_from_protocol`; what ``spec`` sets wins) and every method and task
+    of the data must be the protocol's.
     """
-    analysis_spec = load_spec(spec)
+    analysis_spec = resolve_spec(spec, protocol)
     check_out_dir(out)
     tables = load_tables(data=data, trials=trials, scores=scores, include_synthetic=True)
     check_out_dir(out, tuple(tables.sources))
+    if protocol is not None:
+        check_tables_against_protocol(tables, analysis_spec, protocol)
+        note = protocol_hash_note(tables, protocol)
+        tables.notes.extend([note] if note else [])
     check_against_spec(tables, analysis_spec)  # every row is checked, synthetic ones too
+    check_exclusions(tables, analysis_spec, spec)
     if not include_synthetic:
         tables = leave_out_synthetic(tables)
     return analyze(tables, analysis_spec, out, progress=progress, spec_path=spec)
