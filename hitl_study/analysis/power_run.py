@@ -26,7 +26,21 @@ DEFAULT_NS = (6, 8, 10, 12, 16, 20, 24)
 
 
 def _check_fast_path(spec: AnalysisSpec, tables: StudyTables, spec_path) -> None:
-    """The simulated Wilcoxon test is scipy's asymptotic one with zeros dropped: refuse others."""
+    """Refuse what the fast statistics do not simulate, naming the spec key.
+
+    They are the RM ANOVA family on every trial (``test: rm_anova``, ``completion_time: all``) and
+    scipy's asymptotic Wilcoxon with zeros dropped.
+    """
+    other = [k for k, m in enumerate(spec.metrics) if m.test != "rm_anova"]
+    if other:
+        k = other[0]
+        raise UserInputError(f"power simulates the RM ANOVA family only, metric "
+                             f"{spec.metrics[k].name!r} asks for {spec.metrics[k].test}",
+                             path=spec_path, key=f"metrics.{k}.test")
+    if spec.completion_time != "all":
+        raise UserInputError("power simulates every trial's time, the spec asks for "
+                             f"completion_time: {spec.completion_time}", path=spec_path,
+                             key="completion_time")
     w = spec.wilcoxon
     if spec.likert is None or tables.scores is None:
         return

@@ -4,6 +4,7 @@ matches closed-form power where one exists."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pingouin as pg
@@ -258,3 +259,24 @@ def test_power_applies_the_spec_exclusions(example_export, tmp_path):
     assert document["design"]["n_pilot"] == 11
     assert document["excluded"][0]["participant"] == "P02"
     assert "P02: pilot run of the experimenter" in (out / "power.html").read_text(encoding="utf-8")
+
+
+SHIPPED_SPEC = Path(__file__).resolve().parents[2] / "analysis" / "user_study.yaml"
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("    test: rm_anova", "    test: friedman", "metrics.0.test"),
+    ("completion_time: all", "completion_time: successful", "completion_time"),
+])
+def test_power_refuses_tests_it_does_not_simulate(example_export, tmp_path, capsys, old, new,
+                                                  key):
+    # the fast statistics are the RM ANOVA family on every trial: another test is refused, in
+    # one line naming the spec key, not simulated as an RM ANOVA
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(SHIPPED_SPEC.read_text(encoding="utf-8").replace(old, new, 1),
+                    encoding="utf-8")
+    assert run_cli("power", "--pilot", example_export, "--include-synthetic", "--spec", spec,
+                   "--out", tmp_path / "o") == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{key}:" in err and "power simulates" in err
+    assert not (tmp_path / "o").exists()
