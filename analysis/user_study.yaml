@@ -57,10 +57,14 @@ wilcoxon:                     # passed to scipy.stats.wilcoxon and written into 
   method: asymptotic          # R's wilcox.test on tied data
   zero_method: wilcox
   correction: true
-figures:
-  formats: [png, svg]
-  dpi: 110
+figures:                      # docs/analysis.md, "Figures"
+  formats: [png, svg, pdf]
+  dpi: 300                    # PNG only; SVG and PDF are vector
+  width: 7.0                  # inches (a two-column journal page); heights follow each figure
+  font_size: 8                # points, every text of every figure
+  palette: okabe_ito          # colour-blind safe; or tableau_colorblind10, or [#rrggbb, ...]
   radar: true
   boxplots: [completion_time, nasa_tlx]
   bars: mode_switches
-  error_bars: se              # or sd
+  error_bars: sd              # as the thesis draws its mode-switch bars; or se, ci95
+  time_trials: all            # or successful: completion-time plots of successful trials only

@@ -7,13 +7,15 @@ line and key). ``AnalysisSpec()`` with no arguments *is* the HITL-D study's anal
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from hitl_study import constants as C
 from hitl_study.config import StrictModel, load_yaml_model
+from hitl_study.errors import echo
 
 Mark = Literal["bold", "underline", "italic"]
 Direction = Literal["lower", "higher"]
@@ -97,15 +99,61 @@ class WilcoxonSpec(StrictModel):
     correction: bool = True
 
 
-class FiguresSpec(StrictModel):
-    """Which figures to draw and how."""
+#: The named palettes (their colours: hitl_study.analysis.figure_style.PALETTES).
+PALETTE_NAMES = ("okabe_ito", "tableau_colorblind10")
+_HEX_COLOR = re.compile(r"#[0-9A-Fa-f]{6}")
 
-    formats: tuple[Literal["png", "svg"], ...] = Field(default=("png", "svg"), min_length=1)
-    dpi: int = Field(default=110, ge=30, le=600)
+
+class FiguresSpec(StrictModel):
+    """Which figures to draw and how they look (docs/analysis.md, "Figures").
+
+    ``width`` is in inches (each figure's height follows from its own aspect), ``font_size`` in
+    points, ``palette`` a named colour-blind-safe palette or a list of ``#rrggbb`` colours (one per
+    method, in the order of ``methods``). ``error_bars`` of the bar chart: ``se``, ``sd`` or
+    ``ci95`` (t-based 95 % CI of the mean). ``time_trials: successful`` plots completion times of
+    successful trials only (the tests stay on all trials, so those plots carry no markers).
+    """
+
+    formats: tuple[Literal["png", "svg", "pdf"], ...] = Field(default=("png", "svg", "pdf"),
+                                                              min_length=1)
+    dpi: int = Field(default=300, ge=30, le=600)
+    width: float = Field(default=7.0, ge=2.5, le=12.0)
+    font_size: float = Field(default=8.0, ge=5.0, le=14.0)
+    palette: str | tuple[str, ...] = "okabe_ito"
     radar: bool = True
     boxplots: tuple[str, ...] = ("completion_time", "nasa_tlx")
     bars: str | None = "mode_switches"
-    error_bars: Literal["se", "sd"] = "se"
+    error_bars: Literal["se", "sd", "ci95"] = "sd"
+    time_trials: Literal["all", "successful"] = "all"
+
+    @field_validator("formats")
+    @classmethod
+    def _unique_formats(cls, formats: tuple[str, ...]) -> tuple[str, ...]:
+        repeated = sorted({f for f in formats if formats.count(f) > 1})
+        if repeated:  # each would be written twice under the same name
+            raise ValueError(f"each format once, {repeated} repeats")
+        return formats
+
+    @field_validator("palette", mode="before")
+    @classmethod
+    def _check_palette(cls, palette: object) -> object:
+        # checked before pydantic's union, whose errors name its internal branches, not the key
+        if isinstance(palette, str):
+            if palette not in PALETTE_NAMES:
+                raise ValueError(f"expected one of {', '.join(PALETTE_NAMES)} or a list of "
+                                 f"#rrggbb colours, got {echo(palette)}")
+            return palette
+        if not isinstance(palette, (list, tuple)) or not palette:
+            raise ValueError("expected a palette name or a non-empty list of #rrggbb colours, "
+                             f"got {echo(palette)}")
+        bad = [c for c in palette if not (isinstance(c, str) and _HEX_COLOR.fullmatch(c))]
+        if bad:
+            raise ValueError(f"expected #rrggbb colours, got {echo(bad[0])}")
+        lowered = [c.lower() for c in palette]
+        repeated = sorted({c for c in lowered if lowered.count(c) > 1})
+        if repeated:  # two methods drawn in one colour could not be told apart
+            raise ValueError(f"each colour once, {repeated} repeats")
+        return tuple(palette)
 
 
 def _levels(*pairs: tuple[str, str]) -> tuple[Level, ...]:
