@@ -1,71 +1,157 @@
-"""Figures, each saved as PNG/SVG together with the CSV of what it plots.
+"""Box plots and bar charts of a metric per task x method, each written with the data it plots.
 
-Radar plots of Likert means per task, box plots of a metric per task x method with per-participant
-points, and a bar chart of a metric's means per method per task with error bars. Significance
-markers come from our own paired post-hoc p-values (adjusted): * < .05, ** < .01, *** < .001 (only
-below alpha).
+Box plots show per-participant cell means, every participant a point; bar charts the mean over
+participants with ±1 SE, ±1 SD or a 95 % CI, the participants' points on top. On a completion-time
+figure a point whose cell includes a timed-out trial is hollow, and the legend says so. Brackets
+join the focal method and a baseline where their paired post-hoc test (adjusted) is below alpha;
+the stars' levels are in the legend. The radar plots of Likert items are in
+:mod:`hitl_study.analysis.radar`. How the figures look (size, font, palette, formats):
+:mod:`hitl_study.analysis.figure_style`.
 """
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from hitl_study import constants as C
+from hitl_study.analysis import figure_style as style
+from hitl_study.analysis import names as N
+from hitl_study.analysis.cells import CELL_KEYS, metric_cells
+from hitl_study.analysis.spec import AnalysisSpec, MetricSpec
 
-from hitl_study import constants as C  # noqa: E402
-from hitl_study.analysis import names as N  # noqa: E402
-from hitl_study.analysis.apa import short  # noqa: E402
-from hitl_study.analysis.cells import mean_se  # noqa: E402
-from hitl_study.analysis.spec import AnalysisSpec  # noqa: E402
-
-COLORS = ("#4C72B0", "#DD8452", "#55A868", "#C44E52", "#8172B3", "#937860")
+BOX_ASPECT = 0.5   # height / width of a box plot or bar chart
 
 
-def stars(p: float | None, alpha: float) -> str:
-    """``***``/``**``/``*`` for p below .001/.01/alpha, else ``""``."""
-    if p is None or not p < alpha:
-        return ""
-    return "***" if p < 0.001 else "**" if p < 0.01 else "*"
+@dataclass
+class Drawn:
+    """A drawn figure and what it shows, before it is written.
+
+    Attributes
+    ----------
+    fig : matplotlib.figure.Figure
+    data : pandas.DataFrame
+        What is plotted (columns per figure, see the drawing functions).
+    tables : dict
+        Further tables behind the figure, name suffix -> DataFrame (``markers``, ``points``).
+    meta : dict
+        Written as ``<stem>.json``: the figure's settings, its legend rows and notes.
+    """
+
+    fig: object
+    data: pd.DataFrame
+    tables: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
 
 
-def _save(fig, out: Path, stem: str, spec: AnalysisSpec) -> list[Path]:
-    paths = []
-    # text stays text in SVG: smaller files, faster to write, searchable in the report
-    with plt.rc_context({"svg.fonttype": "none"}):
-        for fmt in spec.figures.formats:
-            path = out / f"{stem}.{fmt}"
-            fig.savefig(path, format=fmt, dpi=spec.figures.dpi, bbox_inches="tight",
-                        metadata={"Date": None} if fmt == "svg" else None)
-            paths.append(path)
-    plt.close(fig)
-    return paths
+def write_figure(drawn: Drawn, out: Path, stem: str, spec: AnalysisSpec) -> list[Path]:
+    """Write ``<stem>.csv``, ``<stem>_<name>.csv`` per table, ``<stem>.json`` and the images.
+
+    Returns
+    -------
+    list of Path
+        The data files first, then one image per format of ``spec.figures.formats``.
+    """
+    paths = [out / f"{stem}.csv"]
+    drawn.data.to_csv(paths[0], index=False)
+    for name, table in drawn.tables.items():
+        paths.append(out / f"{stem}_{name}.csv")
+        table.to_csv(paths[-1], index=False)
+    width, height = drawn.fig.get_size_inches()
+    meta = {**drawn.meta, "width_in": float(width), "height_in": float(height),
+            "dpi": spec.figures.dpi, "font_size": spec.figures.font_size,
+            "formats": list(spec.figures.formats)}
+    paths.append(out / f"{stem}.json")
+    paths[-1].write_text(json.dumps(meta, indent=2, ensure_ascii=False, allow_nan=False),
+                         encoding="utf-8")
+    return paths + style.save(drawn.fig, out, stem, spec.figures)
 
 
-def _markers(posthoc: list[dict], spec: AnalysisSpec) -> pd.DataFrame:
-    rows = [{"row": e["row"], "focal": e["focal"], "baseline": e["baseline"],
-             "p_adj": e["p_adj"], "marker": stars(e["p_adj"], spec.alpha)} for e in posthoc]
-    return pd.DataFrame(rows, columns=["row", "focal", "baseline", "p_adj", "marker"])
+def is_time(metric: MetricSpec) -> bool:
+    """Whether ``metric`` is a completion time (a trials metric summing the completion time)."""
+    return metric.source == "trials" and C.COMPLETION_TIME_S in metric.columns
 
 
-def _brackets(ax, markers: pd.DataFrame, x_of: dict, top: float, step: float) -> None:
+def time_cells(metric: MetricSpec, trials: pd.DataFrame,
+               spec: AnalysisSpec) -> tuple[pd.DataFrame, list[str], bool]:
+    """Cell means of a time metric as its figures plot them, with the timed-out trials counted.
+
+    ``figures.time_trials: successful`` keeps the trials whose success column is 1; ``all`` keeps
+    every trial (the cells the tests use).
+
+    Returns
+    -------
+    cells : pandas.DataFrame
+        ``participant, method, task, value, n_trials, n_timeouts`` (``n_timeouts``: trials of the
+        cell with ``timed_out`` = 1; NaN when the trials have no ``timed_out`` column).
+    notes : list of str
+        What was left out, said in the figure's legend and JSON.
+    successful_only : bool
+        Whether failed trials were left out (the tests' markers then do not apply).
+    """
+    notes, successful_only = [], False
+    success = spec.success.column if spec.success is not None else C.SUCCESS
+    if spec.figures.time_trials == "successful":
+        if success in trials.columns:
+            kept = trials[pd.to_numeric(trials[success], errors="coerce") == 1]
+            notes.append(f"successful trials only ({len(kept)} of {len(trials)} trials)")
+            trials, successful_only = kept, True
+        else:
+            notes.append(f"time_trials: successful not applied, no {success} column")
+    found = metric_cells(metric, trials, None)
+    if isinstance(found, str):
+        empty = pd.DataFrame(columns=[*CELL_KEYS, N.VALUE, N.N_TRIALS, N.N_TIMEOUTS])
+        return empty, [*notes, found], successful_only
+    if C.TIMED_OUT not in trials.columns:
+        notes.append(f"no {C.TIMED_OUT} column: timeouts not marked")
+        return found.cells.assign(**{N.N_TIMEOUTS: np.nan}), notes, successful_only
+    flags = pd.to_numeric(trials[C.TIMED_OUT], errors="coerce").fillna(0)
+    counts = trials[CELL_KEYS].assign(**{N.N_TIMEOUTS: flags}).groupby(CELL_KEYS)[N.N_TIMEOUTS].sum()
+    cells = found.cells.merge(counts.astype(int).reset_index(), on=CELL_KEYS, how="left")
+    return cells, notes, successful_only
+
+
+def timeout_label(trials: pd.DataFrame | None) -> str:
+    """Legend row of the hollow points, naming the logged time when every timeout has the same."""
+    times = set()
+    if trials is not None and C.TIMED_OUT in trials.columns and C.COMPLETION_TIME_S in trials.columns:
+        timed_out = pd.to_numeric(trials[C.TIMED_OUT], errors="coerce") == 1
+        times = set(trials.loc[timed_out, C.COMPLETION_TIME_S].round(3))
+    logged = f" (logged as {next(iter(times)):g}\u00a0s)" if len(times) == 1 else " (logged at the timeout)"
+    return f"hollow: the mean includes a timed-out trial{logged}"
+
+
+def markers(posthoc: list[dict], rows: list[str], alpha: float) -> pd.DataFrame:
+    """The significance markers of paired post-hoc tests, one row per comparison.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``row, focal, baseline, p_adj, marker`` (marker ``*``/``**``/``***`` or empty).
+    """
+    entries = [{"row": e["row"], "focal": e["focal"], "baseline": e["baseline"],
+                "p_adj": e["p_adj"], "marker": style.stars(e["p_adj"], alpha)}
+               for e in posthoc if e["row"] in rows]
+    return pd.DataFrame(entries, columns=["row", "focal", "baseline", "p_adj", "marker"])
+
+
+def _brackets(ax, marks: pd.DataFrame, x_of: dict, top: float, step: float) -> None:
     """Draw a bracket with stars per significant comparison, stacked per row above ``top``."""
     levels: dict = {}
-    for m in markers[markers["marker"] != ""].itertuples():
+    for m in marks[marks["marker"] != ""].itertuples():
         if (m.row, m.focal) not in x_of or (m.row, m.baseline) not in x_of:
             continue
         x1, x2 = sorted((x_of[(m.row, m.focal)], x_of[(m.row, m.baseline)]))
         levels[m.row] = levels.get(m.row, 0) + 1
-        y = top + step * 1.6 * levels[m.row]
+        y = top + step * 1.8 * levels[m.row]
         ax.plot([x1, x1, x2, x2], [y - step * 0.3, y, y, y - step * 0.3], color="black", lw=0.8)
-        ax.text((x1 + x2) / 2, y - step * 0.1, m.marker, ha="center", va="bottom", fontsize=9)
-    if levels:
-        low, _ = ax.get_ylim()
-        ax.set_ylim(low, top + step * (1.6 * max(levels.values()) + 1.2))
+        ax.text((x1 + x2) / 2, y, m.marker, ha="center", va="bottom")
+    low, _ = ax.get_ylim()
+    ax.set_ylim(low, top + step * (1.8 * max(levels.values(), default=0) + 1.4))
 
 
 def _grouped_positions(tasks: list[str], methods: list[str]) -> dict:
@@ -74,122 +160,206 @@ def _grouped_positions(tasks: list[str], methods: list[str]) -> dict:
             for i, t in enumerate(tasks) for j, m in enumerate(methods)}
 
 
-def _legend(ax, methods: list[str], spec: AnalysisSpec) -> None:
-    handles = [plt.Rectangle((0, 0), 1, 1, color=COLORS[j % len(COLORS)]) for j in range(len(methods))]
-    ax.legend(handles, [spec.method_label(m) for m in methods], fontsize=8, frameon=False,
-              loc="upper left", bbox_to_anchor=(1.0, 1.0))
+def legend_rows(spec: AnalysisSpec, test: str, marked: bool, notes: list[str]) -> list[str]:
+    """Text rows of a figure's legend: what the brackets compare and the star levels, or notes.
+
+    ``marked`` False (success-only times, whose tests are not run): a row says there are no
+    markers instead of the star levels.
+    """
+    correction = style.CORRECTION_LABELS[spec.correction]
+    if not marked:
+        return [*notes, "no markers: the tests use all trials"]
+    return [*notes, f"brackets: {spec.method_label(spec.focal)} vs a baseline ({test}, "
+                    f"{correction})", *style.star_legend(spec.alpha)]
 
 
-def box_plot(cells: pd.DataFrame, posthoc: list[dict], label: str, stem: str, tasks: list[str],
-             methods: list[str], spec: AnalysisSpec, out: Path) -> list[Path]:
+def add_legend(fig, spec: AnalysisSpec, methods: list[str], rows: list[str],
+               hollow: str | None = None) -> list[str]:
+    """The figure's legend right of the axes: method colours, hollow points, then text rows.
+
+    Returns
+    -------
+    list of str
+        Every legend text, in order (written into the figure's JSON).
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Patch(facecolor=style.color(spec.figures, j), edgecolor="black", linewidth=0.5)
+               for j in range(len(methods))]
+    labels = [spec.method_label(m) for m in methods]
+    if hollow is not None:
+        handles.append(Line2D([], [], linestyle="none", marker="o", markerfacecolor="white",
+                              markeredgecolor="black", markersize=5))
+        labels.append(hollow)
+    handles += [style.text_only_handle() for _ in rows]
+    labels += list(rows)
+    fig.legend(handles, [style.wrap_legend(label) for label in labels], loc="outside right upper",
+               frameon=False, handlelength=1.2, handletextpad=0.5)
+    return labels
+
+
+def _points(ax, values: pd.DataFrame, x: float, spread: float, colour: str, rng) -> None:
+    """Per-participant points around ``x``; hollow where the cell includes a timed-out trial."""
+    hollow = values[N.N_TIMEOUTS].fillna(0).to_numpy() > 0 if N.N_TIMEOUTS in values else \
+        np.zeros(len(values), bool)
+    xs = x + rng.uniform(-spread, spread, len(values))
+    ys = values[N.VALUE].to_numpy()
+    for mask, face in ((~hollow, colour), (hollow, "white")):
+        if mask.any():
+            ax.scatter(xs[mask], ys[mask], s=12, facecolor=face, edgecolor=colour if face == "white"
+                       else "black", linewidth=0.9 if face == "white" else 0.3, zorder=3)
+
+
+def _layout(ax, tasks: list[str], label: str, spec: AnalysisSpec) -> None:
+    ax.set_xticks(range(len(tasks)), [spec.task_label(t) for t in tasks])
+    ax.set_xlim(-0.5, len(tasks) - 0.5)
+    ax.set_ylabel(label)
+    ax.spines[["top", "right"]].set_visible(False)
+
+
+def figure_meta(kind: str, label: str, tasks: list[str], methods: list[str], spec: AnalysisSpec,
+                legend: list[str], notes: list[str]) -> dict:
+    """What ``<stem>.json`` says about a figure besides its size: levels, colours, legend rows."""
+    return {"figure": kind, "label": label, "tasks": tasks, "methods": methods,
+            "colors": {m: style.color(spec.figures, j) for j, m in enumerate(methods)},
+            "legend": legend, "notes": notes, "time_trials": spec.figures.time_trials,
+            "alpha": spec.alpha, "correction": spec.correction}
+
+
+def draw_box(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks: list[str],
+             methods: list[str], spec: AnalysisSpec, hollow: str | None = None,
+             notes: list[str] = ()) -> Drawn:
     """Box plots of per-participant cell means per task x method, points overlaid, with markers.
 
-    Writes ``<stem>.csv`` (``task, method, participant, value``: the plotted points) and
-    ``<stem>_markers.csv`` (``row, focal, baseline, p_adj, marker``).
+    Parameters
+    ----------
+    cells : pandas.DataFrame
+        ``participant, method, task, value`` and, for a time metric, ``n_trials, n_timeouts``.
+    posthoc : list of dict or None
+        Paired post-hoc entries (``row, focal, baseline, p_adj``); None draws no markers (the
+        cells are not the tested ones).
+    hollow : str, optional
+        Legend row of hollow points (cells with a timed-out trial); None for other metrics.
+
+    Returns
+    -------
+    Drawn
+        ``data``: the plotted points (``task, method, participant, value`` and, for a time
+        metric, ``n_trials, n_timeouts, timed_out``); ``tables["markers"]``: ``row, focal,
+        baseline, p_adj, marker``.
     """
-    x_of = _grouped_positions(tasks, methods)
-    width = 0.8 / len(methods)
-    fig, ax = plt.subplots(figsize=(1.2 + 2.0 * len(tasks), 3.6))
-    rng = np.random.default_rng(0)  # jitter only: fixed so figures are reproducible
+    with style.styled(spec.figures):
+        return _draw_box(cells, posthoc, label, tasks, methods, spec, hollow, notes)
+
+
+def _draw_box(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks: list[str],
+              methods: list[str], spec: AnalysisSpec, hollow: str | None = None,
+              notes: list[str] = ()) -> Drawn:
+    x_of, width = _grouped_positions(tasks, methods), 0.8 / len(methods)
+    fig, axes = style.new_figure(spec.figures, BOX_ASPECT)
+    ax, rng = axes[0][0], np.random.default_rng(0)  # jitter only: fixed so figures are reproducible
+    plotted = cells[cells[C.TASK].isin(tasks) & cells[C.METHOD].isin(methods)]
     for j, method in enumerate(methods):
+        colour = style.color(spec.figures, j)
         for task in tasks:
-            values = cells[(cells[C.METHOD] == method) & (cells[C.TASK] == task)][N.VALUE]
+            values = plotted[(plotted[C.METHOD] == method) & (plotted[C.TASK] == task)]
             if values.empty:
                 continue
-            x = x_of[(task, method)]
-            ax.boxplot([values.to_numpy()], positions=[x], widths=width * 0.8, patch_artist=True,
-                       showfliers=False, boxprops={"facecolor": COLORS[j % len(COLORS)], "alpha": 0.45},
+            ax.boxplot([values[N.VALUE].to_numpy()], positions=[x_of[(task, method)]],
+                       widths=width * 0.8, patch_artist=True, showfliers=False,
+                       boxprops={"facecolor": colour, "alpha": 0.45},
                        medianprops={"color": "black"})
-            ax.scatter(x + rng.uniform(-width * 0.2, width * 0.2, len(values)), values, s=9,
-                       color=COLORS[j % len(COLORS)], edgecolor="black", linewidth=0.3, zorder=3)
-    plotted = cells[cells[C.TASK].isin(tasks) & cells[C.METHOD].isin(methods)]
-    markers = _markers([e for e in posthoc if e["row"] in tasks], spec)
-    if not plotted.empty:
-        top = float(plotted[N.VALUE].max())
-        span = top - float(plotted[N.VALUE].min()) or 1.0
-        _brackets(ax, markers, x_of, top, span * 0.07)
-    ax.set_xticks(range(len(tasks)), [spec.task_label(t) for t in tasks])
-    ax.set_ylabel(label)
-    ax.set_title(f"{label} per participant (paired t, {spec.correction}: * p < {short(spec.alpha)})",
-                 fontsize=9)
-    _legend(ax, methods, spec)
-    plotted[[C.TASK, C.METHOD, C.PARTICIPANT, N.VALUE]].to_csv(out / f"{stem}.csv", index=False)
-    markers.to_csv(out / f"{stem}_markers.csv", index=False)
-    return [out / f"{stem}.csv", out / f"{stem}_markers.csv", *_save(fig, out, stem, spec)]
+            _points(ax, values, x_of[(task, method)], width * 0.2, colour, rng)
+    marks = markers(posthoc or [], tasks, spec.alpha)
+    top = style.finite_max(plotted[N.VALUE])
+    span = (top - float(plotted[N.VALUE].min())) if not plotted.empty else 0.0
+    _brackets(ax, marks, x_of, top, (span or 1.0) * 0.07)
+    _layout(ax, tasks, label, spec)
+    rows = legend_rows(spec, "paired t", posthoc is not None, list(notes))
+    legend = add_legend(fig, spec, methods, rows, hollow)
+    data = _with_timeouts(plotted)
+    return Drawn(fig, data, {"markers": marks}, figure_meta("box", label, tasks, methods, spec, legend,
+                                                     list(notes)))
 
 
-def bar_chart(cells: pd.DataFrame, posthoc: list[dict], label: str, stem: str, tasks: list[str],
-              methods: list[str], spec: AnalysisSpec, out: Path) -> list[Path]:
-    """Mean of per-participant cell means per method per task with SE or SD error bars.
+def _with_timeouts(cells: pd.DataFrame) -> pd.DataFrame:
+    columns = [C.TASK, C.METHOD, C.PARTICIPANT, N.VALUE]
+    if N.N_TIMEOUTS not in cells:
+        return cells[columns].reset_index(drop=True)
+    out = cells[[*columns, N.N_TRIALS, N.N_TIMEOUTS]].reset_index(drop=True)
+    return out.assign(**{C.TIMED_OUT: out[N.N_TIMEOUTS].fillna(0) > 0})
 
-    Writes ``<stem>.csv`` (``task, method, mean, se, sd, n, error``) and ``<stem>_markers.csv``.
+
+def bar_summary(cells: pd.DataFrame, tasks: list[str], methods: list[str],
+                kind: str) -> pd.DataFrame:
+    """Mean and spread per method x task over per-participant cell means.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``task, method, mean, sd, se, ci95, n, error, error_low, error_high`` (``error``: the
+        kind drawn; ``error_low``/``error_high``: the whisker ends, mean -/+ that kind) and, when
+        ``cells`` counts timeouts, ``n_timeouts`` (cells of the bar with a timed-out trial).
     """
-    x_of = _grouped_positions(tasks, methods)
-    width = 0.8 / len(methods)
-    error = spec.figures.error_bars
     rows = []
-    fig, ax = plt.subplots(figsize=(1.2 + 2.0 * len(tasks), 3.4))
-    for j, method in enumerate(methods):
+    for method in methods:
         for task in tasks:
-            values = cells[(cells[C.METHOD] == method) & (cells[C.TASK] == task)][N.VALUE]
-            mean, se, n = mean_se(values)
-            sd = float(values.std(ddof=1)) if n > 1 else float("nan")
-            rows.append({C.TASK: task, C.METHOD: method, "mean": mean, "se": se, "sd": sd, "n": n,
-                         "error": error})
-            bar = se if error == "se" else sd
-            ax.bar(x_of[(task, method)], mean, width * 0.9, color=COLORS[j % len(COLORS)],
-                   yerr=None if np.isnan(bar) else bar, capsize=3, error_kw={"lw": 0.8})
-    data = pd.DataFrame(rows)
-    markers = _markers([e for e in posthoc if e["row"] in tasks], spec)
-    tops = (data["mean"] + data[error].fillna(0)).max() if not data.empty else 0.0
-    _brackets(ax, markers, x_of, float(np.nan_to_num(tops)), max(float(np.nan_to_num(tops)), 1.0) * 0.07)
-    ax.set_xticks(range(len(tasks)), [spec.task_label(t) for t in tasks])
-    ax.set_ylabel(f"{label} (mean ± {error.upper()})")
-    ax.set_title(f"Error bars: ±1 {error.upper()} over participants; "
-                 f"* p < {short(spec.alpha)} (paired t, {spec.correction})", fontsize=9)
-    _legend(ax, methods, spec)
-    data.to_csv(out / f"{stem}.csv", index=False)
-    markers.to_csv(out / f"{stem}_markers.csv", index=False)
-    return [out / f"{stem}.csv", out / f"{stem}_markers.csv", *_save(fig, out, stem, spec)]
+            sel = cells[(cells[C.METHOD] == method) & (cells[C.TASK] == task)]
+            spread = style.error_bars(sel[N.VALUE])
+            row = {C.TASK: task, C.METHOD: method, **spread, "error": kind,
+                   "error_low": spread["mean"] - spread[kind],
+                   "error_high": spread["mean"] + spread[kind]}
+            if N.N_TIMEOUTS in cells:
+                row[N.N_TIMEOUTS] = int((sel[N.N_TIMEOUTS].fillna(0) > 0).sum())
+            rows.append(row)
+    columns = [C.TASK, C.METHOD, "mean", "sd", "se", "ci95", "n", "error", "error_low",
+               "error_high"] + ([N.N_TIMEOUTS] if N.N_TIMEOUTS in cells else [])
+    return pd.DataFrame(rows, columns=columns)
 
 
-def radar(cells: pd.DataFrame, wilcoxon: list[dict], tasks: list[str], methods: list[str],
-          spec: AnalysisSpec, out: Path, stem: str = "likert_radar") -> list[Path]:
-    """Radar plots of Likert item means, one panel per task, one polygon per method, radial axis
-    fixed to the scale's range. An item label gets ``*`` when the focal method is significantly
-    better than a baseline on it (Wilcoxon, adjusted).
+def draw_bars(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks: list[str],
+              methods: list[str], spec: AnalysisSpec, hollow: str | None = None,
+              notes: list[str] = ()) -> Drawn:
+    """Mean of per-participant cell means per method per task, with error bars and the points.
 
-    Writes ``<stem>.csv`` (``task, method, item, mean, se, n, marker``).
+    The error bars are ``spec.figures.error_bars``: ±1 SE, ±1 SD or the t-based 95 % CI.
+
+    Returns
+    -------
+    Drawn
+        ``data``: see :func:`bar_summary`; ``tables["markers"]`` as in :func:`draw_box`;
+        ``tables["points"]``: the participants' points (columns as :func:`draw_box`'s data).
     """
-    likert = spec.likert
-    items = [i for i in likert.items if i in set(cells[C.ITEM])]
-    angles = np.linspace(0, 2 * np.pi, len(items), endpoint=False)
-    better = {(e["row"], e["item"]) for e in wilcoxon if e["significant"]}
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.0 * len(tasks) + 1.2, 3.8),
-                             subplot_kw={"projection": "polar"}, squeeze=False)
-    fig.subplots_adjust(wspace=0.55)
-    rows = []
-    for ax, task in zip(axes[0], tasks):
-        for j, method in enumerate(methods):
-            means = []
-            for item in items:
-                sel = cells[(cells[C.TASK] == task) & (cells[C.METHOD] == method) & (cells[C.ITEM] == item)]
-                mean, se, n = mean_se(sel[N.VALUE])
-                means.append(mean)
-                rows.append({C.TASK: task, C.METHOD: method, C.ITEM: item, "mean": mean, "se": se,
-                             "n": n, "marker": "*" if (task, item) in better else ""})
-            closed = np.append(means, means[:1])
-            ax.plot(np.append(angles, angles[:1]), closed, color=COLORS[j % len(COLORS)], lw=1.3,
-                    label=spec.method_label(method))
-            ax.fill(np.append(angles, angles[:1]), closed, color=COLORS[j % len(COLORS)], alpha=0.1)
-        ax.set_xticks(angles, [i + ("*" if (task, i) in better else "") for i in items], fontsize=7)
-        ax.set_ylim(likert.min, likert.max)
-        ax.set_yticks(np.arange(likert.min, likert.max + 1))
-        ax.tick_params(axis="y", labelsize=6)
-        ax.set_title(spec.task_label(task), fontsize=9, pad=12)
-    axes[0][-1].legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.1, 1.1))
-    fig.suptitle(f"Likert means ({likert.min:g} least .. {likert.max:g} most favorable); "
-                 f"* {spec.method_label(spec.focal)} better than a baseline (Wilcoxon, "
-                 f"{spec.correction}, p < {short(spec.alpha)})", fontsize=8, y=1.02)
-    pd.DataFrame(rows).to_csv(out / f"{stem}.csv", index=False)
-    return [out / f"{stem}.csv", *_save(fig, out, stem, spec)]
+    with style.styled(spec.figures):
+        return _draw_bars(cells, posthoc, label, tasks, methods, spec, hollow, notes)
+
+
+def _draw_bars(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks: list[str],
+               methods: list[str], spec: AnalysisSpec, hollow: str | None = None,
+               notes: list[str] = ()) -> Drawn:
+    x_of, width = _grouped_positions(tasks, methods), 0.8 / len(methods)
+    kind = spec.figures.error_bars
+    plotted = cells[cells[C.TASK].isin(tasks) & cells[C.METHOD].isin(methods)]
+    data = bar_summary(plotted, tasks, methods, kind)
+    fig, axes = style.new_figure(spec.figures, BOX_ASPECT)
+    ax, rng = axes[0][0], np.random.default_rng(0)
+    for j, method in enumerate(methods):
+        colour = style.color(spec.figures, j)
+        for row in data[data[C.METHOD] == method].itertuples():
+            bar = getattr(row, kind)
+            ax.bar(x_of[(row.task, method)], row.mean, width * 0.9, color=colour, alpha=0.7,
+                   yerr=None if np.isnan(bar) else bar, capsize=3,
+                   error_kw={"lw": 0.8, "zorder": 4})
+            values = plotted[(plotted[C.METHOD] == method) & (plotted[C.TASK] == row.task)]
+            _points(ax, values, x_of[(row.task, method)], width * 0.25, colour, rng)
+    marks = markers(posthoc or [], tasks, spec.alpha)
+    top = max(style.finite_max(data["error_high"]), style.finite_max(plotted[N.VALUE]))
+    _brackets(ax, marks, x_of, top, max(top, 1.0) * 0.07)
+    _layout(ax, tasks, label, spec)
+    whiskers = f"bar: mean; whiskers: {style.ERROR_LABELS[kind]} over participants"
+    rows = legend_rows(spec, "paired t", posthoc is not None, [whiskers, *notes])
+    legend = add_legend(fig, spec, methods, rows, hollow)
+    meta = figure_meta("bars", label, tasks, methods, spec, legend, list(notes))
+    return Drawn(fig, data, {"markers": marks, "points": _with_timeouts(plotted)},
+                 {**meta, "error_bars": kind})

@@ -8,6 +8,7 @@ from __future__ import annotations
 # derived columns of the per-participant cell tables
 VALUE = "value"
 N_TRIALS = "n_trials"
+N_TIMEOUTS = "n_timeouts"  # trials of a cell that reached the timeout (figure data)
 BLOCK_ID = "block_id"
 RESETS = "resets"
 OVERALL = "Overall"

@@ -43,6 +43,8 @@ class StudyStatistics:
         ``likert`` (with an ``item`` column) when analysed.
     methods, tasks : list of str
         Levels found in the trials, in spec order.
+    trials : pandas.DataFrame or None
+        The trials analysed (the figures count timed-out trials per cell from them).
     """
 
     results: dict
@@ -50,6 +52,7 @@ class StudyStatistics:
     cells: dict = field(default_factory=dict)
     methods: list[str] = field(default_factory=list)
     tasks: list[str] = field(default_factory=list)
+    trials: pd.DataFrame | None = None
 
 
 def _levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
@@ -182,7 +185,7 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
         results[N.SKIPPED].append("results table: skipped, none of its metrics is in the data")
     results[N.DROPPED] = _collect_dropped(results)
     results["table"] = [] if table is None else json.loads(table.frame.to_json(orient="records"))
-    return StudyStatistics(results, table, cells, methods, tasks)
+    return StudyStatistics(results, table, cells, methods, tasks, trials)
 
 
 def _success(spec: AnalysisSpec, trials: pd.DataFrame, methods: list[str], tasks: list[str],

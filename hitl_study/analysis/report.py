@@ -16,7 +16,7 @@ import jinja2
 from markupsafe import Markup
 
 from hitl_study import constants as C
-from hitl_study.analysis import apa, figures
+from hitl_study.analysis import apa, figures, radar
 from hitl_study.analysis import names as N
 from hitl_study.analysis.sentences import (anova_sentences, likert_sentences, results_markdown,
                                            success_sentences, synthetic_banner)
@@ -89,44 +89,62 @@ def _embed(paths: list[Path]) -> str:
     if svg is not None:
         text = svg.read_text(encoding="utf-8")
         return text[text.index("<svg"):]
-    png = next(p for p in paths if p.suffix == ".png")
+    png = next((p for p in paths if p.suffix == ".png"), None)
+    if png is None:  # PDF only: a PDF cannot be shown inline
+        pdf = next(p for p in paths if p.suffix == ".pdf")
+        return f"<p>{html.escape(pdf.name)} (PDF only: not shown here)</p>"
     data = base64.b64encode(png.read_bytes()).decode("ascii")
     return f'<img alt="{png.stem}" src="data:image/png;base64,{data}">'
 
 
+def _metric_figure(stats, spec: AnalysisSpec, name: str, kind: str, out: Path) -> tuple[str, list[Path]]:
+    """A box plot or bar chart of one metric; a time metric's cells count their timeouts."""
+    metric, draw, stem, what = spec.metric(name), *METRIC_FIGURES[kind]
+    cells, posthoc = stats.cells[name], stats.results["posthoc"][name]
+    notes, hollow = [], None
+    if figures.is_time(metric) and stats.trials is not None:
+        cells, notes, successful_only = figures.time_cells(metric, stats.trials, spec)
+        if successful_only:
+            posthoc = None  # the tests are on every trial: their markers would not fit these cells
+        if (cells[N.N_TIMEOUTS].fillna(0) > 0).any():
+            hollow = figures.timeout_label(stats.trials)
+    tasks = [t for t in stats.tasks if t in set(cells[C.TASK])] or sorted(set(cells[C.TASK]))
+    drawn = draw(cells, posthoc, metric.label, tasks, stats.methods, spec, hollow, notes)
+    caption = f"{metric.label}: {what} " + "; ".join(drawn.meta["legend"][len(stats.methods):])
+    return caption + ".", figures.write_figure(drawn, out, f"{name}_{stem}", spec)
+
+
+#: kind -> (drawing function, file stem suffix, caption start)
+METRIC_FIGURES = {
+    "box": (figures.draw_box, "box", "box plots of per-participant means per task and method, "
+            "points = participants;"),
+    "bars": (figures.draw_bars, "bars", "mean per method and task, points = participants;"),
+}
+
+
 def draw_figures(stats, spec: AnalysisSpec, out: Path) -> list[tuple[str, list[Path]]]:
     """Draw every figure the spec asks for (and the data allows) into ``out``.
+
+    Each figure is written as its images (``spec.figures.formats``), the CSV of what it plots,
+    the CSV of its markers and a JSON of its settings and legend (:func:`figures.write_figure`).
 
     Returns
     -------
     list of (caption, paths)
     """
     out.mkdir(parents=True, exist_ok=True)
-    results, drawn = stats.results, []
-    for name in spec.figures.boxplots:
-        if name in stats.cells:
-            metric = spec.metric(name)
-            tasks = [t for t in stats.tasks if t in set(stats.cells[name][C.TASK])] or \
-                sorted(set(stats.cells[name][C.TASK]))
-            paths = figures.box_plot(stats.cells[name], results["posthoc"][name], metric.label,
-                                     f"{name}_box", tasks, stats.methods, spec, out)
-            drawn.append((f"{metric.label}: box plots of per-participant means per task and "
-                          "method, points = participants.", paths))
-    bars = spec.figures.bars
-    if bars and bars in stats.cells:
-        metric = spec.metric(bars)
-        tasks = [t for t in stats.tasks if t in set(stats.cells[bars][C.TASK])]
-        paths = figures.bar_chart(stats.cells[bars], results["posthoc"][bars], metric.label,
-                                  f"{bars}_bars", tasks, stats.methods, spec, out)
-        drawn.append((f"{metric.label}: mean per method and task, error bars ±1 "
-                       f"{spec.figures.error_bars.upper()} over participants.", paths))
+    drawn = [_metric_figure(stats, spec, name, "box", out)
+             for name in spec.figures.boxplots if name in stats.cells]
+    if spec.figures.bars and spec.figures.bars in stats.cells:
+        drawn.append(_metric_figure(stats, spec, spec.figures.bars, "bars", out))
     if spec.figures.radar and "likert" in stats.cells:
         cells = stats.cells["likert"]
         tasks = [t.id for t in spec.tasks if t.id in set(cells[C.TASK])] or sorted(set(cells[C.TASK]))
         methods = [m for m in stats.methods if m in set(cells[C.METHOD])]
-        paths = figures.radar(cells, results["wilcoxon"], tasks, methods, spec, out)
-        drawn.append((f"Likert items ({spec.likert.min:g}..{spec.likert.max:g}): means per task, "
-                      "one polygon per method.", paths))
+        figure = radar.draw_radar(cells, stats.results["wilcoxon"], tasks, methods, spec)
+        caption = (f"Likert items ({spec.likert.min:g}..{spec.likert.max:g}): means per task, one "
+                   f"polygon per method; " + "; ".join(figure.meta["legend"][len(methods):]))
+        drawn.append((caption + ".", figures.write_figure(figure, out, "likert_radar", spec)))
     return drawn
 
 

@@ -112,12 +112,16 @@ def test_wilcoxon_uses_recorded_options(example_out, example_tables):
 def test_figures_each_with_csv(example_out, example_tables):
     figures = example_out / "figures"
     for stem in ("completion_time_box", "nasa_tlx_box", "mode_switches_bars", "likert_radar"):
-        for ext in ("png", "svg", "csv"):
+        for ext in ("png", "svg", "pdf", "csv", "json"):
             assert (figures / f"{stem}.{ext}").stat().st_size > 0, stem
     box = pd.read_csv(figures / "completion_time_box.csv")
-    assert len(box) == 12 * 3 * 3 and list(box.columns) == ["task", "method", "participant", "value"]
+    assert len(box) == 12 * 3 * 3 and list(box.columns) == [
+        "task", "method", "participant", "value", "n_trials", "n_timeouts", "timed_out"]
+    assert list(pd.read_csv(figures / "nasa_tlx_box.csv").columns) == [
+        "task", "method", "participant", "value"]  # not a time: no timeouts to flag
     bars = pd.read_csv(figures / "mode_switches_bars.csv")
-    assert set(bars["error"]) == {"se"} and len(bars) == 9
+    assert set(bars["error"]) == {"sd"} and len(bars) == 9  # the shipped spec: SD, as the thesis
+    assert (bars["error_high"] - bars["mean"]).to_numpy() == pytest.approx(bars["sd"].to_numpy())
     trials = example_tables["trials"]
     cart = trials[(trials[C.METHOD] == "cartesian") & (trials[C.TASK] == "unstack")]
     assert bars.query("method == 'cartesian' and task == 'unstack'")["mean"].iloc[0] == \
