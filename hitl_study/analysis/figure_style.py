@@ -39,7 +39,8 @@ PALETTES = {"okabe_ito": OKABE_ITO, "tableau_colorblind10": TABLEAU_COLORBLIND10
 STAR_BOUNDS = (("***", 0.001), ("**", 0.01))
 ERROR_LABELS = {"se": "±1 SE", "sd": "±1 SD", "ci95": "95 % CI"}
 CORRECTION_LABELS = {"holm": "Holm", "bonferroni": "Bonferroni", "none": "unadjusted"}
-LEGEND_CHARS = 30  # a legend row is wrapped to this many characters
+LEGEND_CHARS = 30  # a legend row beside the axes is wrapped to this many characters
+CHAR_WIDTH = 0.6   # a character's width in font sizes (DejaVu Sans, lower case and digits ~0.55)
 
 
 def palette(figures: FiguresSpec) -> tuple[str, ...]:
@@ -140,9 +141,14 @@ def text_only_handle():
     return plt.Line2D([], [], linestyle="none", marker=None)
 
 
-def wrap_legend(text: str) -> str:
-    """A legend row wrapped to :data:`LEGEND_CHARS` characters per line."""
-    return textwrap.fill(text, LEGEND_CHARS)
+def wrap_legend(text: str, chars: int = LEGEND_CHARS) -> str:
+    """A legend row wrapped to ``chars`` characters per line (words are never split)."""
+    return textwrap.fill(text, max(chars, 12), break_long_words=False)
+
+
+def chars_in(inches: float, figures: FiguresSpec) -> int:
+    """About how many characters of ``figures.font_size`` fit into ``inches``."""
+    return int(inches * 72 / (figures.font_size * CHAR_WIDTH))
 
 
 def finite_max(values) -> float:

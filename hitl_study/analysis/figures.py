@@ -24,7 +24,9 @@ from hitl_study.analysis import names as N
 from hitl_study.analysis.cells import CELL_KEYS, metric_cells
 from hitl_study.analysis.spec import AnalysisSpec, MetricSpec
 
-BOX_ASPECT = 0.5   # height / width of a box plot or bar chart
+BOX_ASPECT = 0.5     # height / width of a box plot or bar chart, legend beside the axes
+NARROW_ASPECT = 1.0  # the same with the legend under the axes
+NARROW_IN = 5.0      # figures narrower than this (a one-column figure) have the legend under the axes
 
 
 @dataclass
@@ -110,7 +112,8 @@ def time_cells(metric: MetricSpec, trials: pd.DataFrame,
         notes.append(f"no {C.TIMED_OUT} column: timeouts not marked")
         return found.cells.assign(**{N.N_TIMEOUTS: np.nan}), notes, successful_only
     flags = pd.to_numeric(trials[C.TIMED_OUT], errors="coerce").fillna(0)
-    counts = trials[CELL_KEYS].assign(**{N.N_TIMEOUTS: flags}).groupby(CELL_KEYS)[N.N_TIMEOUTS].sum()
+    counts = (trials[CELL_KEYS].assign(**{N.N_TIMEOUTS: flags})
+              .groupby(CELL_KEYS)[N.N_TIMEOUTS].sum())
     cells = found.cells.merge(counts.astype(int).reset_index(), on=CELL_KEYS, how="left")
     return cells, notes, successful_only
 
@@ -118,11 +121,12 @@ def time_cells(metric: MetricSpec, trials: pd.DataFrame,
 def timeout_label(trials: pd.DataFrame | None) -> str:
     """Legend row of the hollow points, naming the logged time when every timeout has the same."""
     times = set()
-    if trials is not None and C.TIMED_OUT in trials.columns and C.COMPLETION_TIME_S in trials.columns:
+    if trials is not None and {C.TIMED_OUT, C.COMPLETION_TIME_S} <= set(trials.columns):
         timed_out = pd.to_numeric(trials[C.TIMED_OUT], errors="coerce") == 1
         times = set(trials.loc[timed_out, C.COMPLETION_TIME_S].round(3))
-    logged = f" (logged as {next(iter(times)):g}\u00a0s)" if len(times) == 1 else " (logged at the timeout)"
-    return f"hollow: the mean includes a timed-out trial{logged}"
+    # a no-break space: the number and its unit stay on one line of the legend
+    logged = f"logged as {next(iter(times)):g}\u00a0s" if len(times) == 1 else "logged at the timeout"
+    return f"hollow: the mean includes a timed-out trial ({logged})"
 
 
 def markers(posthoc: list[dict], rows: list[str], alpha: float) -> pd.DataFrame:
@@ -194,8 +198,15 @@ def add_legend(fig, spec: AnalysisSpec, methods: list[str], rows: list[str],
         labels.append(hollow)
     handles += [style.text_only_handle() for _ in rows]
     labels += list(rows)
-    fig.legend(handles, [style.wrap_legend(label) for label in labels], loc="outside right upper",
-               frameon=False, handlelength=1.2, handletextpad=0.5)
+    figures_spec = spec.figures
+    if figures_spec.width >= NARROW_IN:
+        fig.legend(handles, [style.wrap_legend(label) for label in labels],
+                   loc="outside right upper", frameon=False, handlelength=1.2, handletextpad=0.5)
+    else:  # two columns under the axes, each row wrapped to half the width
+        chars = style.chars_in(figures_spec.width / 2, figures_spec) - 4
+        fig.legend(handles, [style.wrap_legend(label, chars) for label in labels],
+                   loc="outside lower center", ncols=2, frameon=False, handlelength=1.2,
+                   handletextpad=0.5)
     return labels
 
 
@@ -211,8 +222,15 @@ def _points(ax, values: pd.DataFrame, x: float, spread: float, colour: str, rng)
                        else "black", linewidth=0.9 if face == "white" else 0.3, zorder=3)
 
 
+def _aspect(spec: AnalysisSpec) -> float:
+    return BOX_ASPECT if spec.figures.width >= NARROW_IN else NARROW_ASPECT
+
+
 def _layout(ax, tasks: list[str], label: str, spec: AnalysisSpec) -> None:
-    ax.set_xticks(range(len(tasks)), [spec.task_label(t) for t in tasks])
+    """Task names under their groups (wrapped to a group's width), the metric on the y axis."""
+    share = 0.7 if spec.figures.width >= NARROW_IN else 0.85  # of the width the axes get
+    chars = style.chars_in(spec.figures.width * share / len(tasks), spec.figures) - 1
+    ax.set_xticks(range(len(tasks)), [style.wrap_legend(spec.task_label(t), chars) for t in tasks])
     ax.set_xlim(-0.5, len(tasks) - 0.5)
     ax.set_ylabel(label)
     ax.spines[["top", "right"]].set_visible(False)
@@ -257,7 +275,7 @@ def _draw_box(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks
               methods: list[str], spec: AnalysisSpec, hollow: str | None = None,
               notes: list[str] = ()) -> Drawn:
     x_of, width = _grouped_positions(tasks, methods), 0.8 / len(methods)
-    fig, axes = style.new_figure(spec.figures, BOX_ASPECT)
+    fig, axes = style.new_figure(spec.figures, _aspect(spec))
     ax, rng = axes[0][0], np.random.default_rng(0)  # jitter only: fixed so figures are reproducible
     plotted = cells[cells[C.TASK].isin(tasks) & cells[C.METHOD].isin(methods)]
     for j, method in enumerate(methods):
@@ -278,9 +296,8 @@ def _draw_box(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks
     _layout(ax, tasks, label, spec)
     rows = legend_rows(spec, "paired t", posthoc is not None, list(notes))
     legend = add_legend(fig, spec, methods, rows, hollow)
-    data = _with_timeouts(plotted)
-    return Drawn(fig, data, {"markers": marks}, figure_meta("box", label, tasks, methods, spec, legend,
-                                                     list(notes)))
+    meta = figure_meta("box", label, tasks, methods, spec, legend, list(notes))
+    return Drawn(fig, _with_timeouts(plotted), {"markers": marks}, meta)
 
 
 def _with_timeouts(cells: pd.DataFrame) -> pd.DataFrame:
@@ -342,7 +359,7 @@ def _draw_bars(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, task
     kind = spec.figures.error_bars
     plotted = cells[cells[C.TASK].isin(tasks) & cells[C.METHOD].isin(methods)]
     data = bar_summary(plotted, tasks, methods, kind)
-    fig, axes = style.new_figure(spec.figures, BOX_ASPECT)
+    fig, axes = style.new_figure(spec.figures, _aspect(spec))
     ax, rng = axes[0][0], np.random.default_rng(0)
     for j, method in enumerate(methods):
         colour = style.color(spec.figures, j)

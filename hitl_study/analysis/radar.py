@@ -22,6 +22,7 @@ from hitl_study.analysis.figures import Drawn, figure_meta
 from hitl_study.analysis.spec import AnalysisSpec
 
 PANEL_IN = 3.0             # the narrowest panel (inches): room for the circle and the item names
+PANEL_MAX_IN = 3.2         # the tallest panel (inches): a one-column figure stays within a page
 LABEL_OFFSET_PT = 5.0      # item names start this far outside the circle
 LINE_HEIGHT = 1.25         # a text line, in font sizes
 BASELINE_SYMBOLS = ("*", "†", "‡", "§", "¶", "‖")
@@ -45,7 +46,8 @@ def radar_marks(wilcoxon: list[dict], spec: AnalysisSpec) -> pd.DataFrame:
     order = [b.method for b in spec.baselines]
     rows = []
     for e in wilcoxon:
-        symbol = baseline_symbol(order.index(e["baseline"]) if e["baseline"] in order else len(order))
+        index = order.index(e["baseline"]) if e["baseline"] in order else len(order)
+        symbol = baseline_symbol(index)
         level = len(style.stars(e["p_adj"], spec.alpha)) if e["significant"] else 0
         rows.append({"row": e["row"], C.ITEM: e["item"], "focal": e["focal"],
                      "baseline": e["baseline"], "p_adj": e["p_adj"],
@@ -111,7 +113,8 @@ def _panel(ax, cells: pd.DataFrame, task: str, items: list[str], methods: list[s
     for j, method in enumerate(methods):
         means = []
         for item in items:
-            sel = cells[(cells[C.TASK] == task) & (cells[C.METHOD] == method) & (cells[C.ITEM] == item)]
+            sel = cells[(cells[C.TASK] == task) & (cells[C.METHOD] == method)
+                        & (cells[C.ITEM] == item)]
             spread = style.error_bars(sel[N.VALUE])
             means.append(spread["mean"])
             rows.append({C.TASK: task, C.METHOD: method, C.ITEM: item, "mean": spread["mean"],
@@ -149,22 +152,20 @@ def _draw_radar(cells: pd.DataFrame, wilcoxon: list[dict], tasks: list[str], met
     items = [i for i in spec.likert.items if i in set(cells[C.ITEM])]
     marks = radar_marks(wilcoxon, spec)
     baselines = [b.method for b in spec.baselines if b.method in set(marks["baseline"])]
+    texts = radar_legend_rows(spec, baselines)
+    labels = [spec.method_label(m) for m in methods] + texts
+    handles = [Line2D([], [], color=style.color(spec.figures, j), lw=1.3)
+               for j in range(len(methods))] + [style.text_only_handle() for _ in texts]
+    wrapped = [style.wrap_legend(label) for label in labels]
     n_rows, n_cols = _grid(len(tasks), spec.figures.width)
     spare = n_rows * n_cols > len(tasks)
-    legend_in = 0.0 if spare else (len(methods) + len(baselines) + 5) * spec.figures.font_size / 72 * 1.4
-    height = n_rows * spec.figures.width / n_cols * 0.95 + legend_in
-    fig, axes = style.new_figure(spec.figures, height / spec.figures.width, n_rows, n_cols,
-                                 projection="polar")
+    fig, axes = style.new_figure(spec.figures, _aspect(spec, n_rows, n_cols, spare, wrapped),
+                                 n_rows, n_cols, projection="polar")
     rows = []
     for ax, task in zip(axes.flat, tasks):
         shown = marks[(marks["row"] == task) & (marks["marker"] != "")]
         by_item = shown.groupby(C.ITEM)["marker"].agg(" ".join).to_dict()
         rows += _panel(ax, cells, task, items, methods, by_item, spec)
-    handles = [Line2D([], [], color=style.color(spec.figures, j), lw=1.3) for j in range(len(methods))]
-    texts = radar_legend_rows(spec, baselines)
-    labels = [spec.method_label(m) for m in methods] + texts
-    handles += [style.text_only_handle() for _ in texts]
-    wrapped = [style.wrap_legend(label) for label in labels]
     for ax in list(axes.flat)[len(tasks):]:
         ax.set_visible(False)
     if spare:  # the first empty slot of the grid holds the legend
@@ -173,8 +174,17 @@ def _draw_radar(cells: pd.DataFrame, wilcoxon: list[dict], tasks: list[str], met
         slot.axis("off")
         slot.legend(handles, wrapped, loc="center", frameon=False, handlelength=1.2)
     else:
-        fig.legend(handles, wrapped, loc="outside lower center", ncols=max(1, n_cols),
-                   frameon=False, handlelength=1.2)
-    meta = figure_meta("radar", "Likert item means", tasks, methods, spec, labels, [])
-    return Drawn(fig, pd.DataFrame(rows, columns=[C.TASK, C.METHOD, C.ITEM, "mean", "sd", "se", "n"]),
-                 {"markers": marks}, {**meta, "items": items, "scale": [spec.likert.min, spec.likert.max]})
+        fig.legend(handles, wrapped, loc="outside lower center", ncols=n_cols, frameon=False,
+                   handlelength=1.2)
+    meta = {**figure_meta("radar", "Likert item means", tasks, methods, spec, labels, []),
+            "items": items, "scale": [spec.likert.min, spec.likert.max]}
+    data = pd.DataFrame(rows, columns=[C.TASK, C.METHOD, C.ITEM, "mean", "sd", "se", "n"])
+    return Drawn(fig, data, {"markers": marks}, meta)
+
+
+def _aspect(spec: AnalysisSpec, n_rows: int, n_cols: int, spare: bool, legend: list[str]) -> float:
+    """Height / width: square-ish panels, plus the legend's rows when it goes under them."""
+    width, size = spec.figures.width, spec.figures.font_size
+    panel = min(width / n_cols * 0.95, PANEL_MAX_IN)
+    lines = 0 if spare else sum(label.count("\n") + 1 for label in legend) / n_cols + 1
+    return (n_rows * panel + lines * size * LINE_HEIGHT * 1.2 / 72) / width

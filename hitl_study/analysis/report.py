@@ -85,6 +85,8 @@ def table_html(stats) -> str:
 
 
 def _embed(paths: list[Path]) -> str:
+    if not paths:  # a figure with nothing to plot: its caption says why
+        return ""
     svg = next((p for p in paths if p.suffix == ".svg"), None)
     if svg is not None:
         text = svg.read_text(encoding="utf-8")
@@ -97,8 +99,13 @@ def _embed(paths: list[Path]) -> str:
     return f'<img alt="{png.stem}" src="data:image/png;base64,{data}">'
 
 
-def _metric_figure(stats, spec: AnalysisSpec, name: str, kind: str, out: Path) -> tuple[str, list[Path]]:
-    """A box plot or bar chart of one metric; a time metric's cells count their timeouts."""
+def _metric_figure(stats, spec: AnalysisSpec, name: str, kind: str,
+                   out: Path) -> tuple[str, list[Path]]:
+    """A box plot or bar chart of one metric; a time metric's cells count their timeouts.
+
+    A figure with nothing to plot (``time_trials: successful`` and no successful trial) is a
+    caption saying so, without files.
+    """
     metric, draw, stem, what = spec.metric(name), *METRIC_FIGURES[kind]
     cells, posthoc = stats.cells[name], stats.results["posthoc"][name]
     notes, hollow = [], None
@@ -108,6 +115,8 @@ def _metric_figure(stats, spec: AnalysisSpec, name: str, kind: str, out: Path) -
             posthoc = None  # the tests are on every trial: their markers would not fit these cells
         if (cells[N.N_TIMEOUTS].fillna(0) > 0).any():
             hollow = figures.timeout_label(stats.trials)
+    if cells.empty:
+        return f"{metric.label}: no figure ({'; '.join(notes)}).", []
     tasks = [t for t in stats.tasks if t in set(cells[C.TASK])] or sorted(set(cells[C.TASK]))
     drawn = draw(cells, posthoc, metric.label, tasks, stats.methods, spec, hollow, notes)
     caption = f"{metric.label}: {what} " + "; ".join(drawn.meta["legend"][len(stats.methods):])
