@@ -70,12 +70,12 @@ DATASETS = [one_participant, constant_differences, all_failures_and_gaps,
             all_success_one_constant_method]
 
 
-def _analyse(tmp_path: Path, tables: dict) -> Path:
+def _analyse(tmp_path: Path, tables: dict, **figures) -> Path:
     export = tmp_path / "export"
     export.mkdir()
     tables["trials"].to_csv(export / "trials.csv", index=False)
     tables["scores"].to_csv(export / "scores.csv", index=False)
-    spec = write_spec(tmp_path / "spec.yaml", figures={"formats": ["svg"], "dpi": 30})
+    spec = write_spec(tmp_path / "spec.yaml", figures={"formats": ["svg"], "dpi": 30, **figures})
     out = tmp_path / "out"
     assert run_cli("analyze", "--data", export, "--spec", spec, "--out", out,
                    "--include-synthetic") == 0
@@ -119,3 +119,15 @@ def test_zero_variance_differences_are_not_significant(tmp_path):
     assert not {"*", "**", "***"} & set(labels), labels
     table = pd.read_csv(out / "table.csv", keep_default_na=False)
     assert set(table.loc[table["metric"] != "success", "marks"]) == {""}
+
+
+def test_successful_times_without_a_success_are_a_caption(tmp_path):
+    """``time_trials: successful`` on a study where every trial failed: no completion-time box
+    plot (nothing to plot), a caption that says why, and the other figures as usual."""
+    out = _analyse(tmp_path, all_failures_and_gaps(), time_trials="successful")
+    figures = out / "figures"
+    assert not list(figures.glob("completion_time_box*"))
+    assert (figures / "nasa_tlx_box.svg").exists()
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "Completion time (s): no figure (successful trials only (0 of 48 trials)" in page
+    assert LEAKS.search(page) is None

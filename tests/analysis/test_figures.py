@@ -227,9 +227,10 @@ def test_radar_marks_name_their_baseline(stats):
 
 
 def test_error_bars_ci95_against_r():
-    # R 4.3: t.test(sleep$extra[11:20], sleep$extra[1:10], paired = TRUE)$conf.int
-    # -> 0.7001142 2.4598858 (mean of the differences 1.58); the same interval as a one-sample
-    # t interval of the differences
+    # R's own example (?t.test, the sleep data): t.test(extra ~ group, data = sleep, paired =
+    # TRUE) prints t = -4.0621, df = 9, p-value = 0.002833, 95 percent confidence interval
+    # -2.4598858 -0.7001142, mean difference -1.58 (group 1 - group 2). The paired interval is the
+    # one-sample t interval of the differences; here group 2 - group 1, so the signs flip.
     differences = pd.Series([1.2, 2.4, 1.3, 1.3, 0.0, 1.0, 1.8, 0.8, 4.6, 1.4])
     spread = style.error_bars(differences)
     assert spread["mean"] - spread["ci95"] == pytest.approx(0.7001142, abs=1e-7)
