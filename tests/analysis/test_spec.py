@@ -19,6 +19,11 @@ def test_shipped_spec_is_the_default():
     assert [(b.method, b.mark) for b in spec.baselines] == [("point_and_go", "bold"),
                                                            ("cartesian", "underline")]
     assert spec.method_label("point_and_go") == "Point-and-Go"
+    figures = spec.figures  # journal-ready by default; SD bars as the thesis draws them
+    assert figures.formats == ("png", "svg", "pdf") and figures.error_bars == "sd"
+    assert (figures.dpi, figures.width, figures.font_size, figures.palette) == (
+        300, 7.0, 8.0, "okabe_ito")
+    assert figures.time_trials == "all"
     assert spec.method_label("unknown_id") == "unknown_id"
 
 
@@ -30,6 +35,12 @@ def test_shipped_spec_is_the_default():
     ("metrics:\n  - name: x\n    label: X\n    source: scores\n", r"needs 'form' and 'scale'"),
     ("alpha: [0.05\n", r"spec.yaml:\d+: not valid YAML"),
     ("likert:\n  min: 7\n  max: 1\n", r"must be below max"),
+    ("figures:\n  dpi: 300\n  palette: viridis\n", r"spec.yaml:3: figures.palette: .*okabe_ito"),
+    ("figures:\n  palette: ['#000000', '#00000G']\n", r"spec.yaml:2: figures.palette: .*'#00000G'"),
+    ("figures:\n  error_bars: ci99\n", r"spec.yaml:2: figures.error_bars: .*'ci95'"),
+    ("figures:\n  width: 1\n", r"spec.yaml:2: figures.width: .*2.5"),
+    ("figures:\n  formats: [pdf, pdf]\n", r"spec.yaml:2: figures.formats: .*each format once"),
+    ("figures:\n  time_trials: failed\n", r"spec.yaml:2: figures.time_trials: .*'successful'"),
 ])
 def test_bad_specs(tmp_path, text, expected):
     path = tmp_path / "spec.yaml"
