@@ -179,7 +179,9 @@ def legend_rows(spec: AnalysisSpec, test: str, marked: bool, notes: list[str]) -
 
 def add_legend(fig, spec: AnalysisSpec, methods: list[str], rows: list[str],
                hollow: str | None = None) -> list[str]:
-    """The figure's legend right of the axes: method colours, hollow points, then text rows.
+    """The figure's legend: method colours, hollow points, then text rows.
+
+    Beside the axes (right) from :data:`NARROW_IN` inches wide, in two columns under them below.
 
     Returns
     -------
@@ -212,14 +214,16 @@ def add_legend(fig, spec: AnalysisSpec, methods: list[str], rows: list[str],
 
 def _points(ax, values: pd.DataFrame, x: float, spread: float, colour: str, rng) -> None:
     """Per-participant points around ``x``; hollow where the cell includes a timed-out trial."""
-    hollow = values[N.N_TIMEOUTS].fillna(0).to_numpy() > 0 if N.N_TIMEOUTS in values else \
-        np.zeros(len(values), bool)
+    hollow = (values[N.N_TIMEOUTS].fillna(0).to_numpy() > 0 if N.N_TIMEOUTS in values
+              else np.zeros(len(values), bool))
     xs = x + rng.uniform(-spread, spread, len(values))
     ys = values[N.VALUE].to_numpy()
-    for mask, face in ((~hollow, colour), (hollow, "white")):
-        if mask.any():
-            ax.scatter(xs[mask], ys[mask], s=12, facecolor=face, edgecolor=colour if face == "white"
-                       else "black", linewidth=0.9 if face == "white" else 0.3, zorder=3)
+    if (~hollow).any():
+        ax.scatter(xs[~hollow], ys[~hollow], s=12, facecolor=colour, edgecolor="black",
+                   linewidth=0.3, zorder=3)
+    if hollow.any():  # a thicker edge in the method's colour: hollow, yet still its method's
+        ax.scatter(xs[hollow], ys[hollow], s=12, facecolor="white", edgecolor=colour,
+                   linewidth=0.9, zorder=3)
 
 
 def _aspect(spec: AnalysisSpec) -> float:

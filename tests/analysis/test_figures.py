@@ -162,12 +162,14 @@ def test_pdf_is_a_pdf_with_embedded_truetype(stats, tmp_path):
     assert b"/FontFile2" in pdf and b"/Type3" not in pdf  # TrueType embedded, no Type 3 fonts
 
 
-def test_timeouts_are_hollow_and_flagged(stats):
+@pytest.mark.parametrize("draw", [figures.draw_box, figures.draw_bars], ids=["box", "bars"])
+def test_timeouts_are_hollow_and_flagged(stats, draw):
     spec = _spec()
-    drawn = _time_figure(stats, spec)
+    drawn = _time_figure(stats, spec, draw)
     trials = stats.trials
     counts = trials.groupby([C.PARTICIPANT, C.METHOD, C.TASK])[C.TIMED_OUT].sum()
-    data = drawn.data.set_index([C.PARTICIPANT, C.METHOD, C.TASK])
+    points = drawn.tables.get("points", drawn.data)  # a bar chart's points are a table of their own
+    data = points.set_index([C.PARTICIPANT, C.METHOD, C.TASK])
     assert (data["n_timeouts"] == counts.reindex(data.index)).all()
     assert data["timed_out"].sum() == (counts > 0).sum() > 0
     ax = drawn.fig.axes[0]
