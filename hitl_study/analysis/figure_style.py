@@ -81,20 +81,30 @@ def new_figure(figures: FiguresSpec, aspect: float, nrows: int = 1, ncols: int =
     """
     with styled(figures):
         fig, axes = plt.subplots(nrows, ncols, figsize=(figures.width, figures.width * aspect),
-                                 layout="constrained", squeeze=False,
+                                 dpi=figures.dpi, layout="constrained", squeeze=False,
                                  subplot_kw=subplot_kw or None)
+    for ax in axes.flat:  # ticks are made as they are drawn, maybe outside styled(): fix their size
+        ax.tick_params(labelsize=figures.font_size)
     return fig, axes
 
 
 def save(fig, out: Path, stem: str, figures: FiguresSpec) -> list[Path]:
     """Write ``fig`` as ``<stem>.<format>`` for each of ``figures.formats``, then close it.
 
-    The figure is not cropped (no ``bbox_inches="tight"``): its size is the spec's. Dates are left
-    out of SVG and PDF metadata so that reruns write the same files.
+    The figure is not cropped (no ``bbox_inches="tight"``): its size is the spec's. The layout is
+    computed at the figure's dpi and then fixed, so every format has the same layout and the
+    layout, most of a figure's drawing time, is not redone per format. Dates are left out of SVG
+    and PDF metadata so that reruns write the same files. The figure's layout stays fixed
+    afterwards (its texts can be measured as saved).
     """
     metadata = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}}
     paths = []
     with styled(figures):
+        # constrained layout refines on each pass (a radar's panels still move by 2 % of the
+        # width on the second): two passes, then the layout is fixed for every format
+        fig.draw_without_rendering()
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
         for fmt in figures.formats:
             path = out / f"{stem}.{fmt}"
             fig.savefig(path, format=fmt, dpi=figures.dpi, metadata=metadata.get(fmt))

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PathCollection
 from matplotlib.colors import to_hex
 
@@ -65,11 +66,12 @@ def _drawn(kind: str, stats, spec):
                             stats.methods, spec)
 
 
-def _texts(fig):
-    """Every drawn, non-empty text of ``fig`` with its box in pixels (tick labels of ticks
-    outside the view limits are not drawn and are left out)."""
-    renderer = fig.canvas.get_renderer()
-    fig.draw_without_rendering()  # runs the constrained layout, as saving does
+def _texts(fig, spec):
+    """Every drawn, non-empty text of a saved ``fig`` (its layout fixed as written) with its box
+    in pixels (tick labels of ticks outside the view limits are not drawn and are left out)."""
+    renderer = FigureCanvasAgg(fig).get_renderer()  # saving closed it: a canvas to measure on
+    with style.styled(spec.figures):  # drawn as saving draws it; the layout stays as saved
+        fig.draw_without_rendering()
     found = []
     for ax in fig.axes:
         if not ax.get_visible():
@@ -111,24 +113,25 @@ def _png_size(path: Path) -> tuple[int, int]:
 def test_no_text_overlaps_and_exact_size(stats, tmp_path, kind, width, font_size):
     spec = _spec(width=width, font_size=font_size, dpi=150)
     drawn = _drawn(kind, stats, spec)
-    texts = _texts(drawn.fig)
+    paths = figures.write_figure(drawn, tmp_path, kind, spec)
+    texts = _texts(drawn.fig, spec)
     assert len(texts) > 20, [t for t, _ in texts]  # ticks, labels and the legend were found
     assert _overlaps(texts) == []
     inside = drawn.fig.bbox  # every text within the figure, nothing cut off at its edge
     for text, box in texts:
         assert box.x0 >= inside.x0 - 0.5 and box.x1 <= inside.x1 + 0.5, text
         assert box.y0 >= inside.y0 - 0.5 and box.y1 <= inside.y1 + 0.5, text
-    paths = figures.write_figure(drawn, tmp_path, kind, spec)
     png = next(p for p in paths if p.suffix == ".png")
     meta = json.loads((tmp_path / f"{kind}.json").read_text(encoding="utf-8"))
     assert meta["width_in"] == width
     assert _png_size(png) == (round(width * 150), round(meta["height_in"] * 150))
 
 
-def test_radar_labels_clear_of_spokes_and_circle(stats):
-    spec = _spec()
+def test_radar_labels_clear_of_spokes_and_circle(stats, tmp_path):
+    spec = _spec(formats=("png",))
     drawn = _drawn("radar", stats, spec)
-    renderer = drawn.fig.canvas.get_renderer()
+    figures.write_figure(drawn, tmp_path, "radar", spec)
+    renderer = FigureCanvasAgg(drawn.fig).get_renderer()
     drawn.fig.draw_without_rendering()
     likert = spec.likert
     n_items = len(spec.likert.items)
