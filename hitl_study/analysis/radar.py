@@ -126,8 +126,9 @@ def _panel(ax, cells: pd.DataFrame, task: str, items: list[str], methods: list[s
     size = spec.figures.font_size
     _item_labels(ax, items, marks, spec.likert.max, size)
     top_lines = 2 if marks.get(items[0]) else 1
-    ax.set_title(spec.task_label(task),  # regular weight: a bold font would be one more in a PDF
-                 pad=LABEL_OFFSET_PT + top_lines * size * LINE_HEIGHT + 4)
+    # bold and a little apart: in regular weight the title reads as one more item name
+    ax.set_title(spec.task_label(task), fontweight="bold",
+                 pad=LABEL_OFFSET_PT + top_lines * size * LINE_HEIGHT + 7)
     return rows
 
 
