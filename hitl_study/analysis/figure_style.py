@@ -62,6 +62,7 @@ def rc_params(figures: FiguresSpec) -> dict:
             "xtick.labelsize": size, "ytick.labelsize": size, "legend.fontsize": size,
             "legend.title_fontsize": size, "figure.titlesize": size,
             "pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none",
+            "svg.hashsalt": "hitl-study",  # fixed SVG ids: a rerun writes the same file
             "savefig.dpi": figures.dpi}
 
 

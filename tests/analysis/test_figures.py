@@ -274,3 +274,15 @@ def test_report_embeds_and_pdf_only(stats, tmp_path):
     assert [p.name for p in paths] == ["completion_time_box.csv", "completion_time_box_markers.csv",
                                        "completion_time_box.json", "completion_time_box.pdf"]
     assert "hollow: the mean includes a timed-out trial" in caption and "* p < .05" in caption
+
+
+def test_a_rerun_writes_the_same_files(stats, tmp_path):
+    spec = _spec(dpi=100)
+    for run in ("a", "b"):
+        (tmp_path / run).mkdir()
+        figures.write_figure(_drawn("radar", stats, spec), tmp_path / run, "radar", spec)
+    names = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert names == ["radar.csv", "radar.json", "radar.pdf", "radar.png", "radar.svg",
+                     "radar_markers.csv"]
+    for name in names:  # no dates, no random SVG ids
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
