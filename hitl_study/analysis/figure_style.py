@@ -39,6 +39,7 @@ PALETTES = {"okabe_ito": OKABE_ITO, "tableau_colorblind10": TABLEAU_COLORBLIND10
 STAR_BOUNDS = (("***", 0.001), ("**", 0.01))
 ERROR_LABELS = {"se": "±1 SE", "sd": "±1 SD", "ci95": "95 % CI"}
 CORRECTION_LABELS = {"holm": "Holm", "bonferroni": "Bonferroni", "none": "unadjusted"}
+TEST_LABELS = {"paired_t": "paired t", "wilcoxon": "Wilcoxon signed-rank"}
 LEGEND_CHARS = 30  # a legend row beside the axes is wrapped to this many characters
 CHAR_WIDTH = 0.6   # a character's width in font sizes (DejaVu Sans, lower case and digits ~0.55)
 
@@ -150,6 +151,12 @@ def error_bars(values: pd.Series) -> dict:
 def text_only_handle():
     """A legend handle that draws nothing, for legend rows that are text (star levels, notes)."""
     return plt.Line2D([], [], linestyle="none", marker=None)
+
+
+def test_label(entries: list[dict]) -> str:
+    """How a legend names the post-hoc test of ``entries`` (their ``test`` keys), e.g. ``paired t``."""
+    names = sorted({e["test"] for e in entries if e.get("test")})
+    return " / ".join(TEST_LABELS.get(name, name) for name in names)
 
 
 def wrap_legend(text: str, chars: int = LEGEND_CHARS) -> str:

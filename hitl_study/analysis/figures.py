@@ -164,17 +164,18 @@ def _grouped_positions(tasks: list[str], methods: list[str]) -> dict:
             for i, t in enumerate(tasks) for j, m in enumerate(methods)}
 
 
-def legend_rows(spec: AnalysisSpec, test: str, marked: bool, notes: list[str]) -> list[str]:
+def legend_rows(spec: AnalysisSpec, posthoc: list[dict] | None, notes: list[str]) -> list[str]:
     """Text rows of a figure's legend: what the brackets compare and the star levels, or notes.
 
-    ``marked`` False (success-only times, whose tests are not run): a row says there are no
-    markers instead of the star levels.
+    The test is named from the entries' ``test`` (``paired t`` for ``paired_t``). ``posthoc``
+    None (success-only times, not what was tested): a row says there are no markers instead.
     """
-    correction = style.CORRECTION_LABELS[spec.correction]
-    if not marked:
+    if posthoc is None:
         return [*notes, "no markers: the tests use all trials"]
-    return [*notes, f"brackets: {spec.method_label(spec.focal)} vs a baseline ({test}, "
-                    f"{correction})", *style.star_legend(spec.alpha)]
+    how = ", ".join(filter(None, [style.test_label(posthoc),
+                                  style.CORRECTION_LABELS[spec.correction]]))
+    return [*notes, f"brackets: {spec.method_label(spec.focal)} vs a baseline ({how})",
+            *style.star_legend(spec.alpha)]
 
 
 def add_legend(fig, spec: AnalysisSpec, methods: list[str], rows: list[str],
@@ -298,7 +299,7 @@ def _draw_box(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, tasks
     span = (top - float(plotted[N.VALUE].min())) if not plotted.empty else 0.0
     _brackets(ax, marks, x_of, top, (span or 1.0) * 0.07)
     _layout(ax, tasks, label, spec)
-    rows = legend_rows(spec, "paired t", posthoc is not None, list(notes))
+    rows = legend_rows(spec, posthoc, list(notes))
     legend = add_legend(fig, spec, methods, rows, hollow)
     meta = figure_meta("box", label, tasks, methods, spec, legend, list(notes))
     return Drawn(fig, _with_timeouts(plotted), {"markers": marks}, meta)
@@ -379,7 +380,7 @@ def _draw_bars(cells: pd.DataFrame, posthoc: list[dict] | None, label: str, task
     _brackets(ax, marks, x_of, top, max(top, 1.0) * 0.07)
     _layout(ax, tasks, label, spec)
     whiskers = f"bar: mean; whiskers: {style.ERROR_LABELS[kind]} over participants"
-    rows = legend_rows(spec, "paired t", posthoc is not None, [whiskers, *notes])
+    rows = legend_rows(spec, posthoc, [whiskers, *notes])
     legend = add_legend(fig, spec, methods, rows, hollow)
     meta = figure_meta("bars", label, tasks, methods, spec, legend, list(notes))
     return Drawn(fig, data, {"markers": marks, "points": _with_timeouts(plotted)},

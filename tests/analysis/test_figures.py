@@ -207,6 +207,11 @@ def test_star_legend_on_every_annotated_figure(stats):
             assert row in legend, (kind, legend)
         assert not any(t.get_text() for ax in drawn.fig.axes for t in [ax.title]
                        if "p <" in t.get_text()), kind  # no title claims a star level
+        if kind != "radar":  # the test is named from the post-hoc entries, adjusted as the spec says
+            assert "brackets: HITL-D vs a baseline (paired t, Holm)" in legend
+    bonferroni = _spec().model_copy(update={"correction": "bonferroni"})
+    assert "brackets: HITL-D vs a baseline (paired t, Bonferroni)" in \
+        _drawn("bars", stats, bonferroni).meta["legend"]
     legend = _drawn("radar", stats, spec).meta["legend"]
     assert "* HITL-D better than Point-and-Go (Wilcoxon signed-rank, Holm)" in legend
     assert "† HITL-D better than Cartesian (Wilcoxon signed-rank, Holm)" in legend
