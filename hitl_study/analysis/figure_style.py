@@ -154,7 +154,7 @@ def text_only_handle():
 
 
 def test_label(entries: list[dict]) -> str:
-    """How a legend names the post-hoc test of ``entries`` (their ``test`` keys), e.g. ``paired t``."""
+    """How a legend names the post-hoc test of ``entries`` (their ``test``): ``paired t``, ..."""
     names = sorted({e["test"] for e in entries if e.get("test")})
     return " / ".join(TEST_LABELS.get(name, name) for name in names)
 

@@ -26,7 +26,7 @@ from hitl_study.analysis.spec import AnalysisSpec, MetricSpec
 
 BOX_ASPECT = 0.5     # height / width of a box plot or bar chart, legend beside the axes
 NARROW_ASPECT = 1.0  # the same with the legend under the axes
-NARROW_IN = 5.0      # figures narrower than this (a one-column figure) have the legend under the axes
+NARROW_IN = 5.0      # narrower figures (one journal column) have the legend under the axes
 
 
 @dataclass
@@ -125,7 +125,8 @@ def timeout_label(trials: pd.DataFrame | None) -> str:
         timed_out = pd.to_numeric(trials[C.TIMED_OUT], errors="coerce") == 1
         times = set(trials.loc[timed_out, C.COMPLETION_TIME_S].round(3))
     # a no-break space: the number and its unit stay on one line of the legend
-    logged = f"logged as {next(iter(times)):g}\u00a0s" if len(times) == 1 else "logged at the timeout"
+    logged = (f"logged as {next(iter(times)):g}\u00a0s" if len(times) == 1
+              else "logged at the timeout")
     return f"hollow: the mean includes a timed-out trial ({logged})"
 
 

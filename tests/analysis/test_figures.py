@@ -60,8 +60,9 @@ def _drawn(kind: str, stats, spec):
         return _time_figure(stats, spec)
     if kind == "bars":
         metric = spec.metric("mode_switches")
-        return figures.draw_bars(stats.cells["mode_switches"], stats.results["posthoc"]["mode_switches"],
-                                 metric.label, stats.tasks, stats.methods, spec)
+        return figures.draw_bars(stats.cells["mode_switches"],
+                                 stats.results["posthoc"]["mode_switches"], metric.label,
+                                 stats.tasks, stats.methods, spec)
     return radar.draw_radar(stats.cells["likert"], stats.results["wilcoxon"], stats.tasks,
                             stats.methods, spec)
 
@@ -207,7 +208,7 @@ def test_star_legend_on_every_annotated_figure(stats):
             assert row in legend, (kind, legend)
         assert not any(t.get_text() for ax in drawn.fig.axes for t in [ax.title]
                        if "p <" in t.get_text()), kind  # no title claims a star level
-        if kind != "radar":  # the test is named from the post-hoc entries, adjusted as the spec says
+        if kind != "radar":  # the test named from the post-hoc entries, the spec's correction
             assert "brackets: HITL-D vs a baseline (paired t, Holm)" in legend
     bonferroni = _spec().model_copy(update={"correction": "bonferroni"})
     assert "brackets: HITL-D vs a baseline (paired t, Bonferroni)" in \
