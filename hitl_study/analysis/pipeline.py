@@ -52,6 +52,8 @@ class StudyStatistics:
         ``likert`` (with an ``item`` column) when analysed.
     methods, tasks : list of str
         Levels found in the trials, in spec order.
+    trials : pandas.DataFrame or None
+        The trials analysed (the figures count timed-out trials per cell from them).
     """
 
     results: dict
@@ -61,6 +63,8 @@ class StudyStatistics:
     tasks: list[str] = field(default_factory=list)
     likert_table: ResultsTable | None = None
     descriptives: pd.DataFrame | None = None
+    #: the trials the completion-time metrics averaged (``completion_time``), for the figures
+    trials: pd.DataFrame | None = None
 
 
 def study_levels(tables: StudyTables, spec: AnalysisSpec) -> tuple[list[str], list[str]]:
@@ -169,7 +173,8 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                      "completion_time": {"trials": spec.completion_time, "failed_dropped": 0}}
     cells: dict = {}
     groups: list[TableGroup] = []
-    _metrics(spec, trials, scores, methods, results, cells, groups)
+    timed = _timed_trials(spec, trials, results)
+    _metrics(spec, trials, scores, timed, methods, results, cells, groups)
     _success(spec, trials, methods, tasks, results, cells, groups)
     _likert(spec, scores, methods, results, cells)
     if not groups and not results["friedman"]:
@@ -189,13 +194,16 @@ def run_statistics(tables: StudyTables, spec: AnalysisSpec) -> StudyStatistics:
                     if name != "likert"}
     described = descriptives({k: v for k, v in cells.items() if k != "likert"}, methods,
                              metric_tasks)
-    return StudyStatistics(results, table, cells, methods, tasks, likert, described)
+    return StudyStatistics(results, table, cells, methods, tasks, likert, described, timed)
 
 
 def _metrics(spec: AnalysisSpec, trials: pd.DataFrame, scores: pd.DataFrame | None,
-             methods: list[str], results: dict, cells: dict, groups: list) -> None:
-    """Each continuous metric's cells and its ``test`` family (:func:`metric_tests.metric_tests`)."""
-    timed = _timed_trials(spec, trials, results)
+             timed: pd.DataFrame, methods: list[str], results: dict, cells: dict,
+             groups: list) -> None:
+    """Each continuous metric's cells and its ``test`` family (:func:`metric_tests.metric_tests`).
+
+    ``timed`` are the trials the completion-time metrics average (:func:`_timed_trials`).
+    """
     for metric in spec.metrics:
         uses_time = metric.source == "trials" and C.COMPLETION_TIME_S in metric.columns
         mc = metric_cells(metric, timed if uses_time else trials, scores)
