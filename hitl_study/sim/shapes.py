@@ -18,7 +18,8 @@ MAX_PARTS = 16
 
 @dataclass(frozen=True)
 class Part:
-    """One primitive of a compound: ``kind`` "box" (half extents) or "cylinder" (radius, height)."""
+    """One primitive of a compound: ``kind`` "box" (half extents), "cylinder" (radius, height) or
+    "sphere" (radius,)."""
 
     kind: str
     dims: tuple[float, ...]
@@ -59,11 +60,11 @@ def compound(client: int, parts: list[Part], mass: float, rgba, friction: float 
             extents.append(list(part.dims))
             radii.append(0.0)
             lengths.append(0.0)
-        elif part.kind == "cylinder":
-            kinds.append(p.GEOM_CYLINDER)
+        elif part.kind in ("cylinder", "sphere"):
+            kinds.append(p.GEOM_CYLINDER if part.kind == "cylinder" else p.GEOM_SPHERE)
             extents.append([0.0, 0.0, 0.0])
             radii.append(part.dims[0])
-            lengths.append(part.dims[1])
+            lengths.append(part.dims[1] if part.kind == "cylinder" else 0.0)
         else:
             raise ValueError(f"unknown part kind {part.kind!r}")
         offsets.append(list(part.offset))
@@ -100,20 +101,27 @@ def cylinder(client: int, radius: float, height: float, mass: float, rgba,
 def hollow_cylinder(client: int, outer_radius: float, inner_radius: float, height: float,
                     mass: float, rgba, segments: int = 14, base: float = 0.008) -> int:
     """An open-topped tube: ``segments`` wall boxes around a floor disk; origin at its bottom centre."""
-    thickness = outer_radius - inner_radius
-    mid = (outer_radius + inner_radius) / 2
-    half_width = mid * np.tan(np.pi / segments) * 1.08  # slight overlap closes the wall
     # only the floor touches the table (a box: box-box contacts are cheap, cylinder-box are not);
     # the walls stand on it
     floor = outer_radius * 0.72
     parts = [Part("box", (floor, floor, base / 2), (0.0, 0.0, base / 2))]
-    wall_h = height - base
+    parts += tube_wall_parts(outer_radius, inner_radius, base, height - base, segments)
+    return compound(client, parts, mass, rgba, inertial_offset=(0.0, 0.0, height * 0.35))
+
+
+def tube_wall_parts(outer_radius: float, inner_radius: float, bottom: float, height: float,
+                    segments: int) -> list[Part]:
+    """``segments`` boxes around the z axis forming a tube wall from z = ``bottom`` up ``height``."""
+    thickness = outer_radius - inner_radius
+    mid = (outer_radius + inner_radius) / 2
+    half_width = mid * np.tan(np.pi / segments) * 1.08  # slight overlap closes the wall
+    parts = []
     for k in range(segments):
         a = 2 * np.pi * k / segments
         quat = tuple(p.getQuaternionFromEuler([0, 0, a]))
-        parts.append(Part("box", (thickness / 2, half_width, wall_h / 2),
-                          (mid * np.cos(a), mid * np.sin(a), base + wall_h / 2), quat))
-    return compound(client, parts, mass, rgba, inertial_offset=(0.0, 0.0, height * 0.35))
+        parts.append(Part("box", (thickness / 2, half_width, height / 2),
+                          (mid * np.cos(a), mid * np.sin(a), bottom + height / 2), quat))
+    return parts
 
 
 def cross_parts(arm_length: float, arm_width: float, thickness: float) -> list[Part]:
