@@ -217,8 +217,11 @@ class Task(ABC):
                 hist.dropped.add(obj)
                 hist.settled_s[obj] = 0.0
             elif obj in hist.dropped:
-                # at the instant the fingers open the object is still; it is judged once it lay still
-                hist.settled_s[obj] = hist.settled_s.get(obj, 0.0) + dt if self._at_rest(obj) else 0.0
+                # at the instant the fingers open the object is still; it is judged once it lay
+                # still, out of the fingers (opening from a squeeze takes ~0.5 s, and a can let go
+                # above a box hangs between them until they part)
+                still = self._at_rest(obj) and not self._touching_fingers(obj)
+                hist.settled_s[obj] = hist.settled_s.get(obj, 0.0) + dt if still else 0.0
         if self._arm_pressing():
             hist.arm_contact_s += dt
         else:
@@ -262,6 +265,12 @@ class Task(ABC):
     def _at_rest(self, obj: str) -> bool:
         lin, ang = self.world.object_velocity(obj)
         return bool(np.linalg.norm(lin) < 0.02 and np.linalg.norm(ang) < 0.2)
+
+    def _touching_fingers(self, obj: str) -> bool:
+        robot = self.world.robot
+        contacts = p.getContactPoints(bodyA=robot.body, bodyB=self.world.objects[obj],
+                                      physicsClientId=self.world.client)
+        return any(c[3] in robot.finger_links for c in contacts)
 
     def _arm_pressing(self) -> bool:
         world = self.world
