@@ -326,3 +326,40 @@ def check_parameters(factory: Callable, params: Mapping[str, Any], what: str) ->
             message = exc.errors()[0]["msg"]
             raise UserInputError(f"parameter {key!r} = {echo(value)} of {what}: {message}",
                                  key=str(key)) from None
+
+
+def parse_key_values(items: typing.Sequence[str], option: str) -> dict[str, Any]:
+    """Command-line ``KEY=VALUE`` pairs as a mapping; each value read as one YAML scalar.
+
+    Parameters
+    ----------
+    items : sequence of str
+        ``["objects=tape_box", "stuck_after_s=3.5"]``.
+    option : str
+        The option they came from (named in errors: ``"--param"``).
+
+    Returns
+    -------
+    dict
+        ``{"objects": "tape_box", "stuck_after_s": 3.5}``: numbers and true/false as YAML reads them,
+        so the values are checked like a protocol's (:func:`check_parameters`).
+
+    Raises
+    ------
+    UserInputError
+        An item without ``=`` or with an empty key, or a key given twice.
+    """
+    params: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise UserInputError(f"{option} {echo(item)}: expected KEY=VALUE")
+        if key in params:
+            raise UserInputError(f"{option} {echo(item)}: {key!r} given twice", key=key)
+        try:
+            value = yaml.safe_load(text) if text.strip() else text
+        except yaml.YAMLError:
+            value = text
+        params[key] = text if isinstance(value, (dict, list)) or value is None else value
+    return params

@@ -68,6 +68,9 @@ def record_demos(
     out: Path = typer.Option(..., "--out", help="Dataset directory to write (.zarr)."),
     input_: str = typer.Option("simulated", "--input", help="simulated (scripted demonstrator) or gamepad."),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="First layout seed; S, S+1, ... are tried."),
+    region: str = typer.Option("id", "--region", help="Layout region: id (in distribution) or ood (its border)."),
+    param: list[str] = typer.Option([], "--param", help="Task parameter KEY=VALUE, repeatable "
+                                                        "(pick_place's variant: --param objects=tape_box)."),
     frames: int = typer.Option(256, "--frames", min=2, help="Stored steps per episode (256 HITL-D, 1024 HGD)."),
     max_attempts: int | None = typer.Option(None, "--max-attempts", help="Seeds to try (default 10 x episodes)."),
     keep_failed: bool = typer.Option(False, "--keep-failed", help="Fill up with the longest failed attempts."),
@@ -77,10 +80,12 @@ def record_demos(
     from hitl_study.atomic import check_output_dir
 
     check_output_dir(out)
+    from hitl_study.config import parse_key_values
     from hitl_study.workflows.recording import record_demonstrations
 
     result = record_demonstrations(task, out, episodes, seed=seed, frames=frames, source=input_,
-                                   max_attempts=max_attempts, keep_failed=keep_failed, overwrite=overwrite)
+                                   max_attempts=max_attempts, keep_failed=keep_failed, overwrite=overwrite,
+                                   region=region, task_params=parse_key_values(param, "--param"))
     console = Console()
     for e in result.episodes:
         note = "" if e.success else " (failed attempt, kept up to its first reset)"

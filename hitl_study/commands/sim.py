@@ -40,14 +40,17 @@ def preview(
     seed: int = typer.Option(0, min=0, max=MAX_SEED, help="Layout seed."),
     region: str = typer.Option("id", help="Layout region: id (in-distribution) or ood (border)."),
     out: Path = typer.Option(Path("scene.png"), help="PNG to write; the layout JSON goes beside it."),
+    param: list[str] = typer.Option([], "--param", help="Task parameter KEY=VALUE, repeatable "
+                                                        "(pick_place's variant: --param objects=tape_box)."),
 ) -> None:
     """Render the camera view and a top view of one layout (PNG + JSON)."""
     from hitl_study.sim.preview import render_preview
 
     from hitl_study.atomic import check_output_file
+    from hitl_study.config import parse_key_values
 
     if out.suffix.lower() != ".png":
         raise UserInputError(f"--out {out}: expected a .png file name")
     check_output_file(out, "a .png file")
-    data = render_preview(task, out, seed=seed, region=region)
+    data = render_preview(task, out, seed=seed, region=region, task_params=parse_key_values(param, "--param"))
     Console().print(f"wrote {data['png']} and {data['json']}")

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
+import os
 from pathlib import Path
 
 import numpy as np
 
+from hitl_study.atomic import write_json_atomic
 from hitl_study.sim.camera import Camera, CameraConfig
 from hitl_study.sim.scene import TaskScene
 
@@ -20,7 +21,7 @@ def preview_data(scene: TaskScene) -> dict:
     Returns
     -------
     dict
-        Keys: task, seed, region, region_bounds (lo, hi, exclude_lo, exclude_hi), layout (as placed),
+        Keys: task, params (the task's parameters as given), seed, region, region_bounds (lo, hi, exclude_lo, exclude_hi), layout (as placed),
         settled (object poses after settling), plan (phase name, object, target_position,
         target_quaternion, gripper), status (success, required_reset).
     """
@@ -32,6 +33,7 @@ def preview_data(scene: TaskScene) -> dict:
     status = scene.status()
     return {
         "task": scene.task_name,
+        "params": dict(scene.task_params),
         "seed": scene.seed,
         "region": scene.region,
         "region_bounds": {"lo": reg.lo, "hi": reg.hi, "exclude_lo": reg.exclude_lo,
@@ -50,7 +52,8 @@ def preview_data(scene: TaskScene) -> dict:
     }
 
 
-def render_preview(task: str, out: Path, seed: int = 0, region: str = "id") -> dict:
+def render_preview(task: str, out: Path, seed: int = 0, region: str = "id",
+                   task_params: dict | None = None) -> dict:
     """Render the camera view and a top view of one layout into ``out`` (PNG) and ``out``.json.
 
     Parameters
@@ -62,6 +65,8 @@ def render_preview(task: str, out: Path, seed: int = 0, region: str = "id") -> d
     seed : int
         Layout seed.
     region : {"id", "ood"}
+    task_params : dict, optional
+        The task's parameters (``{"objects": "tape_box"}`` for a ``pick_place`` variant).
 
     Returns
     -------
@@ -74,7 +79,7 @@ def render_preview(task: str, out: Path, seed: int = 0, region: str = "id") -> d
     import matplotlib.pyplot as plt
 
     camera = CameraConfig(width=640, height=480)
-    with TaskScene(task, seed=seed, region=region, camera=camera) as scene:
+    with TaskScene(task, seed=seed, region=region, camera=camera, task_params=task_params) as scene:
         view = scene.frame().rgb
         top = Camera(scene.world.client, TOP_VIEW).render().rgb
         data = preview_data(scene)
@@ -82,15 +87,22 @@ def render_preview(task: str, out: Path, seed: int = 0, region: str = "id") -> d
     out.parent.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     axes[0].imshow(view)
-    axes[0].set_title(f"camera view: {task}, seed {seed}, region {region}")
+    variant = "".join(f", {k}={v}" for k, v in (task_params or {}).items())
+    axes[0].set_title(f"camera view: {task}{variant}, seed {seed}, region {region}")
     axes[1].imshow(top)
     axes[1].set_title("top view (up = +x, away from the robot)")
     for ax in axes:
         ax.axis("off")
     fig.tight_layout()
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
+    # through a temporary name: a killed preview leaves the previous image or none
+    partial = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(partial, dpi=90, format="png")
+        os.replace(partial, out)
+    finally:
+        plt.close(fig)
+        partial.unlink(missing_ok=True)
     json_path = out.with_suffix(".json")
     data["png"], data["json"] = str(out), str(json_path)
-    json_path.write_text(json.dumps(data, indent=2))
+    write_json_atomic(json_path, data)
     return data

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from hitl_study.config import check_parameters
 from hitl_study.errors import UserInputError
 from hitl_study.registry import TASKS
 from hitl_study.sim.camera import Camera, CameraConfig, Frame, PointCloud
@@ -40,7 +41,8 @@ class TaskScene:
     control_hz, physics_hz : float
         Control tick rate; physics steps per tick = physics_hz / control_hz.
     task_params : dict, optional
-        Keyword arguments of the task class (``reset_on_drop``, ``orientation_tolerance_deg`` ...).
+        Keyword arguments of the task class (``reset_on_drop``, ``orientation_tolerance_deg``,
+        ``objects`` of ``pick_place`` ...), checked against its annotations like a protocol's.
     camera : CameraConfig, optional
         The fixed RGB-D camera.
     arm_meshes : {"decimated", "full"}
@@ -79,6 +81,8 @@ class TaskScene:
         if arm_meshes not in ARM_MESHES:
             raise UserInputError(
                 f"unknown arm_meshes {arm_meshes!r}; expected one of {', '.join(ARM_MESHES)}")
+        # the protocol's checks (types, bounds, allowed values), for parameters from anywhere
+        check_parameters(TASKS.get(task), task_params or {}, f"task {task!r}")
         try:
             self.task: Task = TASKS.get(task)(**(task_params or {}))
             self.world = World(gui=gui, control_hz=control_hz, physics_hz=physics_hz,
@@ -87,6 +91,7 @@ class TaskScene:
         except (TypeError, ValueError) as exc:
             raise UserInputError(f"task {task!r}: {exc}") from None
         self.task_name = task
+        self.task_params = dict(task_params or {})
         self.arm_meshes = arm_meshes
         self.region = region
         self.seed = seed

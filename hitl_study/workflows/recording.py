@@ -239,6 +239,8 @@ class _Plan:
     overwrite: bool
     layouts: list[int] | None
     show_progress: bool
+    region: str = "id"
+    task_params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         source, episodes, frames, layouts = self.source, self.episodes, self.frames, self.layouts
@@ -323,7 +325,8 @@ def _record_episodes(plan: _Plan, device: InputDevice | None) -> tuple[Recording
     control_hz : float
     """
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    scene = TaskScene(plan.task, seed=plan.seed, camera=plan.camera)
+    scene = TaskScene(plan.task, seed=plan.seed, camera=plan.camera, region=plan.region,
+                      task_params=plan.task_params)
     try:
         with Progress(*columns, disable=not plan.show_progress) as progress:
             session = _Session(plan, scene, progress, device)
@@ -354,7 +357,8 @@ def _write_dataset(plan: _Plan, result: RecordingResult, kept: list[_Capture], a
             f"({plan.seed}..{plan.seed + plan.max_attempts - 1}); raise --episodes' cap or try another --seed")
     layouts = plan.layouts
     provenance = {
-        "task": plan.task, "seed": plan.seed, "source": plan.source, "frames": plan.frames,
+        "task": plan.task, "task_params": dict(plan.task_params), "region": plan.region,
+        "seed": plan.seed, "source": plan.source, "frames": plan.frames,
         "seeds": [e.seed for e in result.episodes],  # layout seeds
         "failed_kept": [e.seed for e in result.episodes if not e.success],
         "demonstrator_seeds": [e.demonstrator_seed for e in result.episodes],
@@ -375,7 +379,8 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
                           max_attempts: int | None = None, timeout_s: float = 120.0,
                           camera: CameraConfig = RECORD_CAMERA, device: InputDevice | None = None,
                           realtime: bool = True, keep_failed: bool = False, overwrite: bool = False,
-                          layouts: list[int] | None = None, show_progress: bool = True) -> RecordingResult:
+                          layouts: list[int] | None = None, show_progress: bool = True,
+                          region: str = "id", task_params: dict | None = None) -> RecordingResult:
     """Record ``episodes`` successful demonstrations of ``task`` into a zarr dataset.
 
     Parameters
@@ -412,6 +417,11 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         The layout of each episode (``episodes`` entries; the study's layout is 0); the seeds then
         vary only the scripted demonstrator (its draw and its noise): different expert draws.
     show_progress : bool
+    region : {"id", "ood"}
+        Where the layouts are drawn (the task's in-distribution region or its border).
+    task_params : dict, optional
+        The task's parameters, checked like a protocol's (``{"objects": "tape_box"}`` records
+        that ``pick_place`` variant).
 
     Returns
     -------
@@ -426,7 +436,7 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         A replay diverged from its first pass.
     """
     plan = _Plan(task, out, episodes, seed, frames, source, max_attempts, timeout_s, camera, realtime, keep_failed,
-                 overwrite, layouts, show_progress)
+                 overwrite, layouts, show_progress, region, dict(task_params or {}))
     device = open_gamepad() if source == "gamepad" and device is None else device
     start = time.perf_counter()
     result = _write_dataset(plan, *_record_episodes(plan, device))
