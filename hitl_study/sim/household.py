@@ -61,9 +61,14 @@ def apple(client: int, radius: float, mass: float, rgba) -> int:
 
 def tape_roll(client: int, outer_radius: float, inner_radius: float, height: float, mass: float,
               rgba, segments: int = 12) -> int:
-    """An open ring (a roll of tape lying flat), origin at its centre."""
-    parts = tube_wall_parts(outer_radius, inner_radius, -height / 2, height, segments)
-    return compound(client, parts, mass, rgba)
+    """A roll of tape lying flat, origin at its centre: a ring to the camera, a solid prism to the physics.
+
+    Nothing touches the hole; the ring's 12 wall boxes on the table made a physics step ~2x the
+    X
+    """
+    ring = tube_wall_parts(outer_radius, inner_radius, -height / 2, height, segments)
+    solid = polygon_prism_parts(outer_radius, height, sides=8)
+    return compound(client, solid, mass, rgba, visual_parts=ring)
 
 
 def open_box(client: int, inner_x: float, inner_y: float, height: float, wall: float, mass: float,

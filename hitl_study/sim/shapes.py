@@ -27,30 +27,8 @@ class Part:
     quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 
-def compound(client: int, parts: list[Part], mass: float, rgba, friction: float = 0.9,
-             inertial_offset=(0.0, 0.0, 0.0)) -> int:
-    """Create one rigid body from several primitives.
-
-    Parameters
-    ----------
-    client : int
-        PyBullet client id.
-    parts : list of Part
-        Primitives in the body frame.
-    mass : float
-        kg; 0 makes a static body.
-    rgba : sequence of 4 float
-        Colour of every part.
-    friction : float
-        Lateral friction.
-    inertial_offset : 3 floats
-        Centre of mass in the body frame.
-
-    Returns
-    -------
-    int
-        Body id, placed at the origin (teleport it with ``resetBasePositionAndOrientation``).
-    """
+def _shape_arrays(parts: list[Part]) -> dict:
+    """``createCollisionShapeArray`` / ``createVisualShapeArray`` arguments of ``parts``."""
     if not 1 <= len(parts) <= MAX_PARTS:
         raise ValueError(f"a compound takes 1..{MAX_PARTS} parts, got {len(parts)}")
     kinds, extents, radii, lengths, offsets, quats = [], [], [], [], [], []
@@ -69,13 +47,48 @@ def compound(client: int, parts: list[Part], mass: float, rgba, friction: float 
             raise ValueError(f"unknown part kind {part.kind!r}")
         offsets.append(list(part.offset))
         quats.append(list(part.quaternion))
+    return {"shapeTypes": kinds, "radii": radii, "halfExtents": extents, "lengths": lengths,
+            "offsets": offsets, "quats": quats}
+
+
+def compound(client: int, parts: list[Part], mass: float, rgba, friction: float = 0.9,
+             inertial_offset=(0.0, 0.0, 0.0), visual_parts: list[Part] | None = None) -> int:
+    """Create one rigid body from several primitives.
+
+    Parameters
+    ----------
+    client : int
+        PyBullet client id.
+    parts : list of Part
+        Primitives in the body frame.
+    mass : float
+        kg; 0 makes a static body.
+    rgba : sequence of 4 float
+        Colour of every part.
+    friction : float
+        Lateral friction.
+    inertial_offset : 3 floats
+        Centre of mass in the body frame.
+    visual_parts : list of Part, optional
+        What the camera sees, when it is not ``parts`` (a detail that costs contacts and plays no
+        part in the physics, such as a tape roll's hole).
+
+    Returns
+    -------
+    int
+        Body id, placed at the origin (teleport it with ``resetBasePositionAndOrientation``).
+    """
+    col_args = _shape_arrays(parts)
+    vis_args = col_args if visual_parts is None else _shape_arrays(visual_parts)
     col = p.createCollisionShapeArray(
-        kinds, radii=radii, halfExtents=extents, lengths=lengths, collisionFramePositions=offsets,
-        collisionFrameOrientations=quats, physicsClientId=client,
+        col_args["shapeTypes"], radii=col_args["radii"], halfExtents=col_args["halfExtents"],
+        lengths=col_args["lengths"], collisionFramePositions=col_args["offsets"],
+        collisionFrameOrientations=col_args["quats"], physicsClientId=client,
     )
     vis = p.createVisualShapeArray(
-        kinds, radii=radii, halfExtents=extents, lengths=lengths, visualFramePositions=offsets,
-        visualFrameOrientations=quats, rgbaColors=[list(rgba)] * len(parts),
+        vis_args["shapeTypes"], radii=vis_args["radii"], halfExtents=vis_args["halfExtents"],
+        lengths=vis_args["lengths"], visualFramePositions=vis_args["offsets"],
+        visualFrameOrientations=vis_args["quats"], rgbaColors=[list(rgba)] * len(vis_args["shapeTypes"]),
         physicsClientId=client,
     )
     body = p.createMultiBody(mass, col, vis, [0, 0, 0], baseInertialFramePosition=list(inertial_offset),
