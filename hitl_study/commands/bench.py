@@ -21,13 +21,14 @@ BENCH_MODULES = {
     "sim": "hitl_study.sim.bench",
     "policy": "hitl_study.policy.bench",
     "trials": "hitl_study.workflows.bench",
+    "demos": "hitl_study.workflows.demo_bench",
 }
 
 
 @app.command()
 def bench(
     out: Path = typer.Option(Path("bench.json"), help="JSON file for the figures."),
-    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy, trials; "
+    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy, trials, demos; "
                                    "repeat the option or separate them with commas)."),
     quick: bool = typer.Option(False, help="Fewer repetitions (a smoke run)."),
 ) -> None:
