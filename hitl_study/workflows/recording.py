@@ -386,7 +386,7 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
     Parameters
     ----------
     task : str
-        Registered task name.
+        Registered task name; ``task_params`` are its parameters (``{"objects": "tape_box"}``).
     out : str or Path
         Dataset directory (``.zarr``).
     episodes : int
@@ -418,10 +418,7 @@ def record_demonstrations(task: str, out: str | Path, episodes: int = 3, *, seed
         vary only the scripted demonstrator (its draw and its noise): different expert draws.
     show_progress : bool
     region : {"id", "ood"}
-        Where the layouts are drawn (the task's in-distribution region or its border).
     task_params : dict, optional
-        The task's parameters, checked like a protocol's (``{"objects": "tape_box"}`` records
-        that ``pick_place`` variant).
 
     Returns
     -------
