@@ -188,3 +188,21 @@ def test_record_demos_takes_a_region_and_a_variant(tmp_path):
     provenance = demos.attrs["provenance"]
     assert provenance["task_params"] == {"objects": "tape_box"} and provenance["region"] == "ood"
     assert demos.task_objects == ["object", "container"] and demos.n_steps == 4
+
+
+def test_a_protocol_names_the_file_line_and_key_of_a_bad_variant(tmp_path):
+    from hitl_study.study.preflight import validate_protocol
+
+    path = tmp_path / "stage2.yaml"
+    text = ("study: stage2\nmethods:\n  - controller: cartesian\ntasks:\n  - task: pick_place\n"
+            "    params: {objects: apple_basket}\n  - task: pick_place\n    name: tape\n"
+            "    params:\n      objects: tape_bx\n  - task: recycle\ntrials_per_block: 1\n")
+    path.write_text(text)
+    with pytest.raises(UserInputError) as err:
+        validate_protocol(path, checkpoints=None)
+    assert err.value.path == str(path) and err.value.line == 10 and err.value.key == "tasks.1.params.objects"
+    assert "tape_bx" in str(err.value) and "tape_box" in str(err.value)
+    path.write_text(text.replace("tape_bx", "tape_box"))
+    loaded = validate_protocol(path, checkpoints=None)
+    assert [t.params for t in loaded.protocol.tasks] == [{"objects": "apple_basket"},
+                                                         {"objects": "tape_box"}, {}]
