@@ -63,8 +63,9 @@ def tape_roll(client: int, outer_radius: float, inner_radius: float, height: flo
               rgba, segments: int = 12) -> int:
     """A roll of tape lying flat, origin at its centre: a ring to the camera, a solid prism to the physics.
 
-    Nothing touches the hole; the ring's 12 wall boxes on the table made a physics step ~2x the
-    X
+    Nothing touches the hole. With the ring's 12 wall boxes as collision shapes, a physics step
+    while the fingers closed on it took 1.3 ms against 0.45 ms for the tennis ball (one
+    measurement on the shared machine); with the 8-sided prism of 4 boxes, 0.43 ms.
     """
     ring = tube_wall_parts(outer_radius, inner_radius, -height / 2, height, segments)
     solid = polygon_prism_parts(outer_radius, height, sides=8)
