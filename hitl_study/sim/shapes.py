@@ -18,7 +18,8 @@ MAX_PARTS = 16
 
 @dataclass(frozen=True)
 class Part:
-    """One primitive of a compound: ``kind`` "box" (half extents) or "cylinder" (radius, height)."""
+    """One primitive of a compound: ``kind`` "box" (half extents), "cylinder" (radius, height) or
+    "sphere" (radius,)."""
 
     kind: str
     dims: tuple[float, ...]
@@ -26,8 +27,32 @@ class Part:
     quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
 
+def _shape_arrays(parts: list[Part]) -> dict:
+    """``createCollisionShapeArray`` / ``createVisualShapeArray`` arguments of ``parts``."""
+    if not 1 <= len(parts) <= MAX_PARTS:
+        raise ValueError(f"a compound takes 1..{MAX_PARTS} parts, got {len(parts)}")
+    kinds, extents, radii, lengths, offsets, quats = [], [], [], [], [], []
+    for part in parts:
+        if part.kind == "box":
+            kinds.append(p.GEOM_BOX)
+            extents.append(list(part.dims))
+            radii.append(0.0)
+            lengths.append(0.0)
+        elif part.kind in ("cylinder", "sphere"):
+            kinds.append(p.GEOM_CYLINDER if part.kind == "cylinder" else p.GEOM_SPHERE)
+            extents.append([0.0, 0.0, 0.0])
+            radii.append(part.dims[0])
+            lengths.append(part.dims[1] if part.kind == "cylinder" else 0.0)
+        else:
+            raise ValueError(f"unknown part kind {part.kind!r}")
+        offsets.append(list(part.offset))
+        quats.append(list(part.quaternion))
+    return {"shapeTypes": kinds, "radii": radii, "halfExtents": extents, "lengths": lengths,
+            "offsets": offsets, "quats": quats}
+
+
 def compound(client: int, parts: list[Part], mass: float, rgba, friction: float = 0.9,
-             inertial_offset=(0.0, 0.0, 0.0)) -> int:
+             inertial_offset=(0.0, 0.0, 0.0), visual_parts: list[Part] | None = None) -> int:
     """Create one rigid body from several primitives.
 
     Parameters
@@ -44,37 +69,26 @@ def compound(client: int, parts: list[Part], mass: float, rgba, friction: float 
         Lateral friction.
     inertial_offset : 3 floats
         Centre of mass in the body frame.
+    visual_parts : list of Part, optional
+        What the camera sees, when it is not ``parts`` (a detail that costs contacts and plays no
+        part in the physics, such as a tape roll's hole).
 
     Returns
     -------
     int
         Body id, placed at the origin (teleport it with ``resetBasePositionAndOrientation``).
     """
-    if not 1 <= len(parts) <= MAX_PARTS:
-        raise ValueError(f"a compound takes 1..{MAX_PARTS} parts, got {len(parts)}")
-    kinds, extents, radii, lengths, offsets, quats = [], [], [], [], [], []
-    for part in parts:
-        if part.kind == "box":
-            kinds.append(p.GEOM_BOX)
-            extents.append(list(part.dims))
-            radii.append(0.0)
-            lengths.append(0.0)
-        elif part.kind == "cylinder":
-            kinds.append(p.GEOM_CYLINDER)
-            extents.append([0.0, 0.0, 0.0])
-            radii.append(part.dims[0])
-            lengths.append(part.dims[1])
-        else:
-            raise ValueError(f"unknown part kind {part.kind!r}")
-        offsets.append(list(part.offset))
-        quats.append(list(part.quaternion))
+    col_args = _shape_arrays(parts)
+    vis_args = col_args if visual_parts is None else _shape_arrays(visual_parts)
     col = p.createCollisionShapeArray(
-        kinds, radii=radii, halfExtents=extents, lengths=lengths, collisionFramePositions=offsets,
-        collisionFrameOrientations=quats, physicsClientId=client,
+        col_args["shapeTypes"], radii=col_args["radii"], halfExtents=col_args["halfExtents"],
+        lengths=col_args["lengths"], collisionFramePositions=col_args["offsets"],
+        collisionFrameOrientations=col_args["quats"], physicsClientId=client,
     )
     vis = p.createVisualShapeArray(
-        kinds, radii=radii, halfExtents=extents, lengths=lengths, visualFramePositions=offsets,
-        visualFrameOrientations=quats, rgbaColors=[list(rgba)] * len(parts),
+        vis_args["shapeTypes"], radii=vis_args["radii"], halfExtents=vis_args["halfExtents"],
+        lengths=vis_args["lengths"], visualFramePositions=vis_args["offsets"],
+        visualFrameOrientations=vis_args["quats"], rgbaColors=[list(rgba)] * len(vis_args["shapeTypes"]),
         physicsClientId=client,
     )
     body = p.createMultiBody(mass, col, vis, [0, 0, 0], baseInertialFramePosition=list(inertial_offset),
@@ -100,20 +114,27 @@ def cylinder(client: int, radius: float, height: float, mass: float, rgba,
 def hollow_cylinder(client: int, outer_radius: float, inner_radius: float, height: float,
                     mass: float, rgba, segments: int = 14, base: float = 0.008) -> int:
     """An open-topped tube: ``segments`` wall boxes around a floor disk; origin at its bottom centre."""
-    thickness = outer_radius - inner_radius
-    mid = (outer_radius + inner_radius) / 2
-    half_width = mid * np.tan(np.pi / segments) * 1.08  # slight overlap closes the wall
     # only the floor touches the table (a box: box-box contacts are cheap, cylinder-box are not);
     # the walls stand on it
     floor = outer_radius * 0.72
     parts = [Part("box", (floor, floor, base / 2), (0.0, 0.0, base / 2))]
-    wall_h = height - base
+    parts += tube_wall_parts(outer_radius, inner_radius, base, height - base, segments)
+    return compound(client, parts, mass, rgba, inertial_offset=(0.0, 0.0, height * 0.35))
+
+
+def tube_wall_parts(outer_radius: float, inner_radius: float, bottom: float, height: float,
+                    segments: int) -> list[Part]:
+    """``segments`` boxes around the z axis forming a tube wall from z = ``bottom`` up ``height``."""
+    thickness = outer_radius - inner_radius
+    mid = (outer_radius + inner_radius) / 2
+    half_width = mid * np.tan(np.pi / segments) * 1.08  # slight overlap closes the wall
+    parts = []
     for k in range(segments):
         a = 2 * np.pi * k / segments
         quat = tuple(p.getQuaternionFromEuler([0, 0, a]))
-        parts.append(Part("box", (thickness / 2, half_width, wall_h / 2),
-                          (mid * np.cos(a), mid * np.sin(a), base + wall_h / 2), quat))
-    return compound(client, parts, mass, rgba, inertial_offset=(0.0, 0.0, height * 0.35))
+        parts.append(Part("box", (thickness / 2, half_width, height / 2),
+                          (mid * np.cos(a), mid * np.sin(a), bottom + height / 2), quat))
+    return parts
 
 
 def cross_parts(arm_length: float, arm_width: float, thickness: float) -> list[Part]:
