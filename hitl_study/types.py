@@ -170,7 +170,8 @@ class DeviceState:
 
 # --- plan phases -----------------------------------------------------------------------------
 
-PHASE_NAMES = ("approach", "grasp", "lift", "transport", "orient", "insert", "place", "release")
+PHASE_NAMES = ("approach", "grasp", "lift", "transport", "orient", "insert", "place", "release",
+               "scoop", "pour")
 
 
 @dataclass(frozen=True)

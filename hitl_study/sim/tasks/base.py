@@ -20,7 +20,8 @@ from hitl_study.sim.world import TABLE_CENTER_XY, TABLE_SIZE, World
 from hitl_study.types import Phase
 from hitl_study.view import GuiView
 
-RESET_REASONS = ("object_off_table", "out_of_reach", "dropped_outside_target", "knocked_over", "stuck")
+RESET_REASONS = ("object_off_table", "out_of_reach", "dropped_outside_target", "knocked_over", "stuck",
+                 "spilled")
 SETTLE_S = 0.25  # a released object must lie still this long before its resting place is judged
 REACH_MIN_M = 0.20  # horizontal distance from the base axis, gripper pointing down
 REACH_MAX_M = 0.80
@@ -302,6 +303,18 @@ class Task(ABC):
     @abstractmethod
     def plan(self) -> list[Phase]:
         """Phases from the current object poses to the goal (empty once solved)."""
+
+
+def held_grasp(obj: str, tcp: np.ndarray, tool: np.ndarray) -> Phase:
+    """The grasp of an object already held, as a phase that is done where the hand is.
+
+    A plan that leads with it while the object is still low keeps a participant on its grasp
+    phase in the tick the grasp is seen, so the next phase is the plan's lift rather than the one
+    after it (a participant that sees a plan without its grasp starts that plan's first phase and
+    then counts the grasp as done, passing over the lift).
+    """
+    return Phase("grasp", obj, np.asarray(tcp, dtype=float).copy(), np.asarray(tool, dtype=float).copy(),
+                 "close", 0.05, 180.0)
 
 
 # At the home pose the forearm, wrist and gripper hang 10-12 cm above the table along the x axis:
