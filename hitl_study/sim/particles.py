@@ -18,7 +18,9 @@ from hitl_study.sim import quaternions
 
 REST_SPEED = 0.05  # m/s: slower than this a sphere is "at rest" (a falling one passes 0.05 in 5 ms)
 SPILL_SETTLE_S = 0.25  # at rest outside every container this long: spilled (a bounce's apex is not)
-MAXIMAL = True
+# spheres as plain rigid bodies rather than one-link multibodies: measured 1.8x faster stepping
+# (docs/stage2_tasks.md, "Particles")
+MAXIMAL_COORDINATES = True
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ class Particles:
         vis = p.createVisualShape(p.GEOM_SPHERE, radius=spec.radius, rgbaColor=list(spec.rgba),
                                   physicsClientId=client)
         start = [[0.0, 0.0, -1.0 - 3 * spec.radius * k] for k in range(count)]
-        ids = p.createMultiBody(spec.mass, col, vis, batchPositions=start, useMaximalCoordinates=MAXIMAL,
+        ids = p.createMultiBody(spec.mass, col, vis, batchPositions=start, useMaximalCoordinates=MAXIMAL_COORDINATES,
                                 physicsClientId=client)
         self.ids = [ids] if isinstance(ids, int) else list(ids)
         for body in self.ids:
@@ -138,14 +140,15 @@ def packed_in_cylinder(count: int, particle_radius: float, radius: float, floor_
                        centre_xy, rng: np.random.Generator | None = None) -> np.ndarray:
     """``count`` sphere centres in layers on a floor inside a cylinder, lowest layer first.
 
-    Spheres sit on a square grid of pitch ``2.05 r`` clipped to the cylinder, one layer above the
-    other; ``rng`` jitters them by up to 10 % of a radius (sideways), so a heap is not a crystal.
+    Spheres sit on a square grid of pitch ``2.1 r`` clipped to the cylinder, one layer above the
+    other; ``rng`` jitters them sideways by up to 3 % of a radius per axis, so a heap is not a
+    crystal (at most 0.085 r closer: no two start inside each other).
 
     Returns
     -------
     ndarray, shape (count, 3)
     """
-    pitch = 2.05 * particle_radius
+    pitch = 2.1 * particle_radius
     reach = radius - particle_radius * 1.05
     steps = np.arange(-reach, reach + 1e-9, pitch)
     grid = np.array([(x, y) for x in steps for y in steps if np.hypot(x, y) <= reach])
@@ -161,7 +164,7 @@ def packed_in_cylinder(count: int, particle_radius: float, radius: float, floor_
     pts = np.array(out)
     pts[:, :2] += np.asarray(centre_xy, dtype=float)
     if rng is not None:
-        pts[:, :2] += rng.uniform(-0.1, 0.1, (len(pts), 2)) * particle_radius
+        pts[:, :2] += rng.uniform(-0.03, 0.03, (len(pts), 2)) * particle_radius
     return pts
 
 

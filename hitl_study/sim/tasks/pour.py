@@ -29,7 +29,7 @@ GRASP_HEIGHT = 0.11  # tool centre point above the bottle's bottom: near the mou
 # slippery, and with some rolling resistance so a drop on the table comes to rest (a puddle) instead
 # of rolling away for ever
 WATER = ParticleSpec(radius=0.0075, mass=0.004, rgba=(0.25, 0.5, 0.95, 1.0), friction=0.05,
-                     rolling_friction=0.002)
+                     rolling_friction=0.02)
 WATER_COUNT = 12  # chosen by measurement: docs/stage2_tasks.md, "Particles"
 BOTTLE_VOLUME = Volume(bottom=0.0, top=BOTTLE_HEIGHT + 0.005, radius=BOTTLE_INNER)
 CUP_VOLUME = Volume(bottom=0.0, top=CUP_HEIGHT + WATER.radius, radius=CUP_INNER)
