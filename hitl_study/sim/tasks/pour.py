@@ -190,9 +190,20 @@ class Pour(Task):
         anchor = np.array([BOTTLE_HEIGHT - GRASP_HEIGHT, 0.0, 0.0])
         return upright, anchor, self._turn_sign(upright, bottle)
 
+    def _at_cup(self, upright: np.ndarray) -> np.ndarray:
+        """The upright tool turned about the vertical to point radially out at the cup.
+
+        The bottle turns freely about its own (vertical) axis, so this keeps the grasp; pointing
+        the way it did at the bottle, the tool beside a cup near the base was out of reach.
+        """
+        cup, _ = self.pose("red cup")
+        pointing = Q.apply(upright, (0.0, 0.0, 1.0))
+        turn = np.arctan2(cup[1], cup[0]) - np.arctan2(pointing[1], pointing[0])
+        return Q.compose(Q.from_yaw(float(turn)), upright)
+
     def _turn_sign(self, upright: np.ndarray, bottle: np.ndarray) -> float:
         # turn the mouth towards the cup from the side the bottle is on (the shorter carry)
-        side = Q.apply(upright, (0.0, 1.0, 0.0))
+        side = Q.apply(self._at_cup(upright), (0.0, 1.0, 0.0))
         cup, _ = self.pose("red cup")
         return -1.0 if float(np.dot(bottle[:2] - cup[:2], side[:2])) > 0 else 1.0
 
@@ -217,9 +228,10 @@ class Pour(Task):
         bottle, _ = self.pose("bottle")
         cup, _ = self.pose("red cup")
         rim = cup[2] + CUP_HEIGHT
-        side = Q.apply(upright, (0.0, 1.0, 0.0))
-        tilted = rolled(upright, sign * np.radians(TILT_DEG))
-        inverted = rolled(upright, sign * np.pi)
+        at_cup = self._at_cup(upright)
+        side = Q.apply(at_cup, (0.0, 1.0, 0.0))
+        tilted = rolled(at_cup, sign * np.radians(TILT_DEG))
+        inverted = rolled(at_cup, sign * np.pi)
         # the mouth is what a person watches while pouring: held over the cup's centre while the
         # bottle turns from leaning towards the cup to upside down
         tilt_mouth = np.array([cup[0], cup[1], rim + 0.10])  # the gripper above the rim
@@ -252,7 +264,7 @@ class Pour(Task):
             phases.append(Phase("lift", "bottle", np.array([start[0], start[1], carry[2]]),
                                 upright, None, 0.02, 10.0))
         phases += [
-            Phase("transport", "bottle", carry, upright, None, 0.015, 8.0),
+            Phase("transport", "bottle", carry, at_cup, None, 0.015, 8.0),
             Phase("orient", "bottle", tilt_tcp, tilted, None, 0.015, 8.0, **watched),
             pour,
         ]
