@@ -27,7 +27,7 @@ from hitl_study.view import GuiView
 # the handle's end keeps it lying level on the table, handle up, ready to be taken from above.
 HANDLE_HALF = (0.06, 0.011, 0.008)
 DROP = 0.065  # the handle clears the pot's 5 cm rim with the scoop on its floor
-SCOOP_LENGTH, SCOOP_WIDTH, SCOOP_WALL = 0.06, 0.056, 0.018  # open at the front (+x) and the top
+SCOOP_LENGTH, SCOOP_WIDTH, SCOOP_WALL = 0.06, 0.056, 0.025  # open at the front (+x) and the top
 NECK_X = HANDLE_HALF[0] + 0.004
 SCOOP_CENTRE = np.array([NECK_X + 0.004 + SCOOP_LENGTH / 2, 0.0, -HANDLE_HALF[2] - DROP + 0.004])
 SPOON_MASS = 0.1
@@ -45,7 +45,7 @@ SCOOP_VOLUME = Volume(bottom=float(SCOOP_CENTRE[2]) - 0.002, top=float(SCOOP_CEN
                       half_xy=(SCOOP_LENGTH / 2 + 0.004, SCOOP_WIDTH / 2),
                       centre_xy=(float(SCOOP_CENTRE[0]), 0.0))
 DIG_DEG = 15.0  # the scoop's tip down going into the beans
-CARRY_DEG = 8.0  # tip up while carrying: the beans roll back against the scoop's back wall
+CARRY_DEG = 12.0  # tip up while carrying: the beans roll back against the scoop's back wall
 TIP_DEG = 75.0  # tip down over the bowl: the beans slide out over the open front
 HOVER = 0.10  # above the handle: the hand comes down clear of the pot's rim
 GRASP_LIFT = 0.005  # the tool centre point above the handle's centre: the fingertips clear the table
@@ -253,7 +253,7 @@ class Scoop(Task):
 
         carry, tip = pitched(level, -CARRY_DEG), pitched(level, TIP_DEG)
         bowl_top = bowl[2] + BOWL_HEIGHT
-        tip_phase = Phase("pour", "spoon", at(bowl[:2].tolist() + [bowl_top + 0.05], tip), tip,
+        tip_phase = Phase("pour", "spoon", at(bowl[:2].tolist() + [bowl_top + 0.035], tip), tip,
                           None, 0.02, 8.0, **watched)
         to_bowl = Phase("transport", "spoon", at(bowl[:2].tolist() + [bowl_top + 0.06], carry),
                         carry, None, 0.015, 8.0, **watched)
