@@ -12,8 +12,10 @@ import time
 from hitl_study.errors import UserInputError
 
 TASK = "screwdriver"
-#: The goals on 2 cores: HITL-D at 3 Hz at least 3x real time, Cartesian at least 15x.
-GOALS = {"hitl_d_3hz": 3.0, "cartesian": 15.0}
+#: The goals on 2 cores: HITL-D at 3 Hz at least 3x real time, Cartesian at least 15x; a stage-2
+#: trial (water or beans as spheres, docs/stage2_tasks.md) at least 3x with Cartesian.
+GOALS = {"hitl_d_3hz": 3.0, "cartesian": 15.0, "stage2_pour_cartesian": 3.0,
+         "stage2_scoop_cartesian": 3.0}
 
 
 def trial_speed(controller: str, params: dict, seconds: float, task: str = TASK) -> dict:
@@ -45,12 +47,13 @@ def trial_speed(controller: str, params: dict, seconds: float, task: str = TASK)
         wall = time.perf_counter() - start
     finally:
         apparatus.close()
-    return {"controller": controller, "params": params, "simulated_s": seconds,
+    return {"controller": controller, "params": params, "task": task, "simulated_s": seconds,
             "wall_s": round(wall, 3), "real_time_factor": round(seconds / wall, 2)}
 
 
 def run_benchmarks(quick: bool = False, repeats: int | None = None) -> dict:
-    """HITL-D at 3 Hz and 10 Hz and Cartesian on the same trial, in interleaved rounds.
+    """HITL-D at 3 Hz and 10 Hz and Cartesian on the same trial, in interleaved rounds, and
+    Cartesian on the stage-2 pour and scoop (their particles are most of their cost).
 
     Each case runs ``repeats`` times (3; 1 with ``quick``), one round of all cases after another,
     so that a machine whose speed drifts (a shared or throttled CPU) slows every case alike; a
@@ -60,16 +63,18 @@ def run_benchmarks(quick: bool = False, repeats: int | None = None) -> dict:
     """
     seconds = 10.0 if quick else 30.0
     repeats = repeats or (1 if quick else 3)
-    cases = {"cartesian": ("cartesian", {}), "hitl_d_3hz": ("hitl_d", {"policy_hz": 3.0}),
-             "hitl_d_10hz": ("hitl_d", {"policy_hz": 10.0})}
+    cases = {"cartesian": ("cartesian", {}, TASK), "hitl_d_3hz": ("hitl_d", {"policy_hz": 3.0}, TASK),
+             "hitl_d_10hz": ("hitl_d", {"policy_hz": 10.0}, TASK),
+             "stage2_pour_cartesian": ("cartesian", {}, "pour"),
+             "stage2_scoop_cartesian": ("cartesian", {}, "scoop")}
     runs: dict[str, list[dict]] = {name: [] for name in cases}
     skipped: dict[str, dict] = {}
     for _ in range(repeats):
-        for name, (controller, params) in cases.items():
+        for name, (controller, params, task) in cases.items():
             if name in skipped:
                 continue
             try:
-                runs[name].append(trial_speed(controller, params, seconds))
+                runs[name].append(trial_speed(controller, params, seconds, task))
             except UserInputError as exc:
                 skipped[name] = {"skipped": exc.one_line()}
     out: dict = {"task": TASK, "goals_real_time_factor": GOALS, "repeats": repeats}
