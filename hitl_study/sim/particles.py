@@ -16,6 +16,7 @@ import pybullet as p
 
 from hitl_study.sim import quaternions
 
+OFF_TABLE_Z = -0.02  # a centre this far below the table top: the sphere left the table
 REST_SPEED = 0.05  # m/s: slower than this a sphere is "at rest" (a falling one passes 0.05 in 5 ms)
 SPILL_SETTLE_S = 0.25  # at rest outside every container this long: spilled (a bounce's apex is not)
 # spheres as plain rigid bodies rather than one-link multibodies: measured 1.8x faster stepping
@@ -66,7 +67,8 @@ class Particles:
         vis = p.createVisualShape(p.GEOM_SPHERE, radius=spec.radius, rgbaColor=list(spec.rgba),
                                   physicsClientId=client)
         start = [[0.0, 0.0, -1.0 - 3 * spec.radius * k] for k in range(count)]
-        ids = p.createMultiBody(spec.mass, col, vis, batchPositions=start, useMaximalCoordinates=MAXIMAL_COORDINATES,
+        ids = p.createMultiBody(spec.mass, col, vis, batchPositions=start,
+                                useMaximalCoordinates=MAXIMAL_COORDINATES,
                                 physicsClientId=client)
         self.ids = [ids] if isinstance(ids, int) else list(ids)
         for body in self.ids:
@@ -194,11 +196,18 @@ class SpillTracker:
         self.spilled = np.zeros(self.count, dtype=bool)
         self.rest_s = np.zeros(self.count)
 
-    def update(self, contained: np.ndarray, speeds: np.ndarray, dt: float) -> None:
-        """One observation: ``contained`` (N,) inside some allowed volume, ``speeds`` (N,) m/s."""
+    def update(self, contained: np.ndarray, speeds: np.ndarray, dt: float,
+               lost: np.ndarray | None = None) -> None:
+        """One observation: ``contained`` (N,) inside some allowed volume, ``speeds`` (N,) m/s.
+
+        ``lost`` (N,) marks particles that left the table (below its top): spilled at once, since
+        a sphere falling past the table's edge never comes to rest.
+        """
         loose = ~np.asarray(contained) & (np.asarray(speeds) < REST_SPEED)
         self.rest_s = np.where(loose, self.rest_s + dt, 0.0)
         self.spilled |= self.rest_s >= SPILL_SETTLE_S
+        if lost is not None:
+            self.spilled |= np.asarray(lost, dtype=bool)
 
     @property
     def n_spilled(self) -> int:

@@ -113,6 +113,10 @@ def test_spill_needs_rest_outside_for_the_settle_time_and_sticks():
     assert tracker.spilled.tolist() == [True, False, False]
     tracker.update(np.array([True, True, True]), np.zeros(3), dt)  # knocked back in: still spilled
     assert tracker.n_spilled == 1
+    # falling past the table's edge it never comes to rest: spilled at once
+    tracker.update(np.array([False, False, True]), np.array([0.0, 3.0, 0.0]), dt,
+                   lost=np.array([False, True, False]))
+    assert tracker.spilled.tolist() == [True, True, False]
 
 
 # ----------------------------------------------------------------------- registration, preview

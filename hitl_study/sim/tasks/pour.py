@@ -14,7 +14,15 @@ from pydantic import Field
 from hitl_study.registry import TASKS
 from hitl_study.sim import quaternions as Q
 from hitl_study.sim import shapes
-from hitl_study.sim.particles import ParticleSpec, Particles, SpillTracker, Volume, inside, packed_in_cylinder
+from hitl_study.sim.particles import (
+    OFF_TABLE_Z,
+    ParticleSpec,
+    Particles,
+    SpillTracker,
+    Volume,
+    inside,
+    packed_in_cylinder,
+)
 from hitl_study.sim.tasks.base import Region, Task, held_grasp, sample_separated, tilt_deg
 from hitl_study.sim.world import SegmentTarget, World
 from hitl_study.types import Phase
@@ -149,7 +157,7 @@ class Pour(Task):
         pts, speeds = self.water.positions(), self.water.speeds()
         in_bottle = inside(pts, BOTTLE_VOLUME, *self.pose("bottle"))
         in_cup = inside(pts, CUP_VOLUME, *self.pose("red cup"))
-        self.spills.update(in_bottle | in_cup, speeds, dt)
+        self.spills.update(in_bottle | in_cup, speeds, dt, lost=pts[:, 2] < OFF_TABLE_Z)
         loose = ~in_bottle & ~in_cup & ~self.spills.spilled
         self._counts = {"bottle": int(in_bottle.sum()), "cup": int((in_cup & ~in_bottle).sum()),
                         "loose_moving": int((loose & (speeds >= 0.05)).sum())}

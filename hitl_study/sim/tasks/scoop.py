@@ -14,7 +14,15 @@ from pydantic import Field
 from hitl_study.registry import TASKS
 from hitl_study.sim import quaternions as Q
 from hitl_study.sim import shapes
-from hitl_study.sim.particles import ParticleSpec, Particles, SpillTracker, Volume, inside, packed_in_cylinder
+from hitl_study.sim.particles import (
+    OFF_TABLE_Z,
+    ParticleSpec,
+    Particles,
+    SpillTracker,
+    Volume,
+    inside,
+    packed_in_cylinder,
+)
 from hitl_study.sim.shapes import Part
 from hitl_study.sim.tasks.base import Region, Task, down_quaternion, held_grasp, sample_separated
 from hitl_study.sim.world import SegmentTarget, World
@@ -170,7 +178,7 @@ class Scoop(Task):
         in_pot = inside(pts, POT_VOLUME, *self.pose("green pot"))
         in_bowl = inside(pts, BOWL_VOLUME, *self.pose("white bowl"))
         on_spoon = inside(pts, SCOOP_VOLUME, *self.pose("spoon"))
-        self.spills.update(in_pot | in_bowl | on_spoon, speeds, dt)
+        self.spills.update(in_pot | in_bowl | on_spoon, speeds, dt, lost=pts[:, 2] < OFF_TABLE_Z)
         loose = ~(in_pot | in_bowl | on_spoon | self.spills.spilled)
         self._counts = {"pot": int((in_pot & ~on_spoon).sum()), "spoon": int(on_spoon.sum()),
                         "bowl": int((in_bowl & ~on_spoon).sum()),
