@@ -45,6 +45,7 @@ TILT_DEG = 45.0  # first pose over the cup: leaning towards it, the water not ye
 INVERTED_DEG = 160.0  # "fully inverted": the bottle's axis within 20 deg of straight down
 HOVER = 0.06  # above the bottle's top before the hand goes down around it
 UP = np.array([0.0, 0.0, 1.0])
+CUP_TURN_SHARE = 0.5  # share of the turn to radially-out-at-the-cup the tool makes (see Pour._at_cup)
 # The side grasp points the tool horizontally away from the base: closer than ~0.47 m the Gen3's
 # fourth joint reaches its limit before the tool does (measured: docs/stage2_tasks.md), so the pour's
 # regions start further out than the stage-1 ones. OOD: a 5-6 cm border around ID, still reachable.
@@ -199,15 +200,17 @@ class Pour(Task):
         return upright, anchor, self._turn_sign(upright, bottle)
 
     def _at_cup(self, upright: np.ndarray) -> np.ndarray:
-        """The upright tool turned about the vertical to point radially out at the cup.
+        """The upright tool turned about the vertical, half way to pointing radially out at the cup.
 
-        The bottle turns freely about its own (vertical) axis, so this keeps the grasp; pointing
-        the way it did at the bottle, the tool beside a cup near the base was out of reach.
+        The bottle turns freely about its own (vertical) axis, so this keeps the grasp. Pointing
+        the way it did at the bottle, the tool beside a cup near the base was out of reach (ID
+        seeds 2 and 6); turned all the way, a long carry across the front stalled with the sixth
+        joint at its limit (OOD seeds 1 and 2). Half way did both (docs/stage2_tasks.md).
         """
         cup, _ = self.pose("red cup")
         pointing = Q.apply(upright, (0.0, 0.0, 1.0))
-        turn = np.arctan2(cup[1], cup[0]) - np.arctan2(pointing[1], pointing[0])
-        return Q.compose(Q.from_yaw(float(turn)), upright)
+        turn = np.angle(np.exp(1j * (np.arctan2(cup[1], cup[0]) - np.arctan2(pointing[1], pointing[0]))))
+        return Q.compose(Q.from_yaw(float(CUP_TURN_SHARE * turn)), upright)
 
     def _turn_sign(self, upright: np.ndarray, bottle: np.ndarray) -> float:
         # turn the mouth towards the cup from the side the bottle is on (the shorter carry)
