@@ -17,7 +17,8 @@ from hitl_study.sim.tasks.pick_place import OBJECTS_NAMES
 
 #: (task, task_params) of every stage-2 task and variant this section measures
 STAGE2_CASES: tuple[tuple[str, dict], ...] = (
-    ("recycle", {}), *(("pick_place", {"objects": name}) for name in OBJECTS_NAMES))
+    ("pour", {}), ("scoop", {}), ("recycle", {}),
+    *(("pick_place", {"objects": name}) for name in OBJECTS_NAMES))
 SUCCESS_GOAL = 0.9  # the demonstrator must solve at least this share of the layouts
 REAL_TIME_GOAL = 3.0
 

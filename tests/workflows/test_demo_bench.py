@@ -5,9 +5,9 @@ import pytest
 from hitl_study.workflows.demo_bench import STAGE2_CASES, demonstrator_runs, summarize
 
 
-def test_the_cases_are_recycle_and_every_pick_place_variant():
+def test_the_cases_are_every_stage2_task_and_pick_place_variant():
     assert [(t, p.get("objects")) for t, p in STAGE2_CASES] == [
-        ("recycle", None), ("pick_place", "ball_mug"), ("pick_place", "apple_basket"),
+        ("pour", None), ("scoop", None), ("recycle", None), ("pick_place", "ball_mug"), ("pick_place", "apple_basket"),
         ("pick_place", "tape_box"), ("pick_place", "screwdriver_cylinder")]
 
 
