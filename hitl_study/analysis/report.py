@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import jinja2
+import pandas as pd
 from markupsafe import Markup
 
 from hitl_study import constants as C
@@ -55,10 +56,19 @@ li { margin: .15rem 0; }
 {% for a in assumptions %}<tr><td>{{ a.metric }}</td><td>{{ a.test }}</td><td>{{ a.effect }}</td><td>{{ a.W }}</td><td>{{ a.p }}</td><td>{{ a.eps }}</td></tr>{% endfor %}
 </table>
 <ul class="muted">{% for n in normality %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
+{% if descriptives %}<h2>Descriptives</h2>
+<p class="muted">Per-participant cell values (each participant's mean over a cell's trials); the
+same numbers, unrounded, are in descriptives.csv.</p>
+<table><tr><th>Metric</th><th>Method</th><th>Task</th><th>n</th><th>Mean</th><th>SD</th><th>SE</th>
+<th>Median</th><th>Q1</th><th>Q3</th><th>Min</th><th>Max</th></tr>
+{% for d in descriptives %}<tr>{% for v in d %}<td>{{ v }}</td>{% endfor %}</tr>{% endfor %}
+</table>{% endif %}
 <h2>Statistical tests</h2>
 {% for heading, lines in sections %}<h3>{{ heading }}</h3><ul>{% for l in lines %}<li>{{ l }}</li>{% endfor %}</ul>{% endfor %}
 <h2>Figures</h2>
-{% for caption, body in figures %}<figure>{{ body }}<figcaption class="muted">{{ caption }}</figcaption></figure>{% endfor %}
+{% for caption, body, files in figures %}<figure>{{ body }}<figcaption class="muted">{{ caption }}
+{% if files %}Files:{% for fmt, href in files %} <a href="{{ href }}">{{ fmt }}</a>{% endfor %}.{% endif %}
+</figcaption></figure>{% endfor %}
 <h2>Excluded participants</h2>
 {% if excluded %}<table><tr><th>Participant</th><th>Reason</th></tr>
 {% for e in excluded %}<tr><td>{{ e.participant }}</td><td>{{ e.reason }}</td></tr>{% endfor %}
@@ -181,6 +191,30 @@ def assumption_rows(results: dict, spec: AnalysisSpec) -> tuple[list[dict], list
     return rows, normality
 
 
+def descriptive_rows(stats, spec: AnalysisSpec) -> list[list[str]]:
+    """The rows of descriptives.csv as the report shows them: labels, and each metric's decimals."""
+    if stats.descriptives is None:
+        return []
+    decimals = {m.name: m.decimals for m in spec.metrics}
+    labels = {m.name: m.label for m in spec.metrics}
+    if spec.success is not None:
+        decimals["success"], labels["success"] = spec.success.decimals, spec.success.label
+    rows = []
+    for rec in stats.descriptives.to_dict("records"):
+        places = decimals.get(rec["metric"], 2)
+        numbers = [f"{rec[k]:.{places}f}" if pd.notna(rec[k]) else "-"
+                   for k in ("mean", "sd", "se", "median", "q1", "q3", "min", "max")]
+        rows.append([labels.get(rec["metric"], rec["metric"]), spec.method_label(rec["method"]),
+                     spec.task_label(rec["task"]), str(int(rec["n"])), *numbers])
+    return rows
+
+
+def _figure_files(paths: list[Path], out: Path) -> list[tuple[str, str]]:
+    """(format, link relative to the report) of a figure's image files, for its caption."""
+    return [(p.suffix[1:].upper(), p.relative_to(out).as_posix()) for p in paths
+            if p.suffix in (".png", ".svg", ".pdf")]
+
+
 def _provenance_rows(prov: dict) -> list[tuple[str, str]]:
     rows = [("protocol hash", prov.get("protocol_hash") or "not given (no provenance.json)"),
             ("analysed at", prov["analysed_at"]), ("python", prov["python"]),
@@ -235,7 +269,9 @@ def write_outputs(stats, spec: AnalysisSpec, out: Path,
         likert_legend=likert.legend if likert is not None else "",
         assumptions=assumptions, normality=normality,
         sections=sections, dropped=results[N.DROPPED], excluded=results.get(N.EXCLUDED, []),
-        figures=[(caption, Markup(_embed(paths))) for caption, paths in drawn],
+        descriptives=descriptive_rows(stats, spec),
+        figures=[(caption, Markup(_embed(paths)), _figure_files(paths, out))
+                 for caption, paths in drawn],
         provenance=_provenance_rows(results["provenance"]))
     (out / N.REPORT_HTML).write_text(page, encoding="utf-8")
     tick()

@@ -153,3 +153,20 @@ def test_results_md_sentences(example_out):
     assert "p = .000" not in text and "p < .001" in text
     assert "scipy method = asymptotic, zero_method = wilcox" in text
     assert json.loads((example_out / "results.json").read_text())["alpha"] == 0.05
+
+
+def test_report_shows_descriptives_assumptions_cis_and_every_figure_file(example_out):
+    page = (example_out / "report.html").read_text(encoding="utf-8")
+    described = pd.read_csv(example_out / "descriptives.csv")
+    # one row of the Descriptives table per row of descriptives.csv, with its rounded mean
+    body = page[page.index("<h2>Descriptives</h2>"):page.index("<h2>Statistical tests</h2>")]
+    assert body.count("<tr>") == len(described) + 1
+    first = described.iloc[0]
+    assert f"<td>{first['mean']:.1f}</td>" in body and f"<td>{int(first['n'])}</td>" in body
+    assert "<h2>Assumptions of the RM ANOVA</h2>" in page and "Mauchly W" in page
+    assert re.search(r"ηp² = \.\d\d, 90% CI \[\.\d\d, \.\d\d\]", page)
+    links = re.findall(r'<a href="(figures/[^"]+)">(PNG|SVG|PDF)</a>', page)
+    stems = {href.rsplit(".", 1)[0] for href, _ in links}
+    assert len(stems) == 4 and len(links) == 12  # four figures, each in three formats
+    for href, fmt in links:
+        assert (example_out / href).is_file() and href.endswith("." + fmt.lower())
