@@ -14,17 +14,9 @@ from pydantic import Field
 from hitl_study.registry import TASKS
 from hitl_study.sim import quaternions as Q
 from hitl_study.sim import shapes
-from hitl_study.sim.particles import (
-    OFF_TABLE_Z,
-    ParticleSpec,
-    Particles,
-    SpillTracker,
-    Volume,
-    inside,
-    packed_in_cylinder,
-)
-from hitl_study.sim.tasks.base import Region, Task, held_grasp, sample_separated, tilt_deg
-from hitl_study.sim.world import SegmentTarget, World
+from hitl_study.sim.particles import OFF_TABLE_Z, ParticleSpec, Volume, inside
+from hitl_study.sim.tasks.base import Region, held_grasp, sample_separated, tilt_deg
+from hitl_study.sim.tasks.particle_task import ParticleTask
 from hitl_study.types import Phase
 from hitl_study.view import GuiView
 
@@ -32,7 +24,6 @@ BOTTLE_OUTER, BOTTLE_INNER, BOTTLE_HEIGHT = 0.030, 0.025, 0.16
 BOTTLE_MASS = 0.12
 CUP_OUTER, CUP_INNER, CUP_HEIGHT = 0.062, 0.056, 0.09
 CUP_MASS = 0.35
-FLOOR = 0.008  # the containers' floor thickness (shapes.hollow_cylinder's default)
 GRASP_HEIGHT = 0.11  # tool centre point above the bottle's bottom: near the mouth, a short lever
 # slippery, and with some rolling resistance so a drop on the table comes to rest (a puddle) instead
 # of rolling away for ever
@@ -76,7 +67,7 @@ def rolled(tool: np.ndarray, angle_rad: float) -> np.ndarray:
 
 
 @TASKS.register("pour")
-class Pour(Task):
+class Pour(ParticleTask):
     """A 16 cm bottle holding water and a 9 cm red cup.
 
     Parameters
@@ -103,25 +94,24 @@ class Pour(Task):
     upright = ("bottle", "red cup")
     regions = POUR_REGIONS
     prompts = {"bottle": "plastic bottle", "red cup": "red cup"}
+    particle_spec = WATER
+    particle_key, particle_prompt = "water", "water in the bottle (blue spheres)"
+    source, source_radius_m = "bottle", BOTTLE_INNER * 0.9
 
     def __init__(self, reset_on_drop: bool = True,
                  stuck_after_s: Annotated[float, Field(gt=0, le=600)] = 2.0,
                  enough_fraction: Annotated[float, Field(gt=0, le=1)] = 0.6,
                  spill_limit: Annotated[int, Field(ge=0)] = 3,
                  particle_count: Annotated[int, Field(ge=1, le=200)] = WATER_COUNT) -> None:
-        super().__init__(reset_on_drop, stuck_after_s)
-        self.enough_fraction = enough_fraction
-        self.spill_limit = spill_limit
-        self.particle_count = particle_count
-        self.water: Particles | None = None
-        self.spills = SpillTracker(particle_count)
+        super().__init__(reset_on_drop, stuck_after_s, enough_fraction, spill_limit,
+                         particle_count)
         self.inverted_seen = False
         self._held: tuple | None = None
         self._counts = {"bottle": 0, "cup": 0, "loose_moving": 0}
 
     # --------------------------------------------------------------- building
     def _create(self, client: int) -> dict[str, int]:
-        self.water = Particles(client, WATER, self.particle_count)
+        self._create_particles(client)
         return {
             "bottle": shapes.hollow_cylinder(client, BOTTLE_OUTER, BOTTLE_INNER, BOTTLE_HEIGHT,
                                              BOTTLE_MASS, (0.8, 0.9, 0.95, 0.6), segments=12),
@@ -129,22 +119,9 @@ class Pour(Task):
                                               (0.85, 0.1, 0.1, 1.0)),
         }
 
-    def build(self, world: World, seed: int = 0, region: str = "id") -> dict[str, dict]:
-        layout = super().build(world, seed, region)
-        world.prompts["water"] = [SegmentTarget(b) for b in self.water.ids]
-        bottle = np.array(layout["bottle"]["position"])
-        rng = np.random.default_rng([seed, 1])
-        self.water.place(packed_in_cylinder(self.particle_count, WATER.radius, BOTTLE_INNER * 0.9,
-                                            bottle[2] + FLOOR, bottle[:2], rng))
-        self.spills.reset()
+    def _forget(self) -> None:
         self.inverted_seen = False
         self._held = None
-        return layout
-
-    def segmentation_prompts(self) -> dict[str, str]:
-        prompts = super().segmentation_prompts()
-        prompts["water"] = "water in the bottle (blue spheres)"
-        return prompts
 
     def _layout(self, rng: np.random.Generator, region: Region) -> dict[str, tuple]:
         bottle_xy, cup_xy = sample_separated(rng, region, [BOTTLE_OUTER + 0.03, CUP_OUTER + 0.03],
@@ -155,7 +132,7 @@ class Pour(Task):
     def observe(self, time_s: float) -> None:
         dt = max(0.0, time_s - self._last_t)
         super().observe(time_s)
-        pts, speeds = self.water.positions(), self.water.speeds()
+        pts, speeds = self.particles.positions(), self.particles.speeds()
         in_bottle = inside(pts, BOTTLE_VOLUME, *self.pose("bottle"))
         in_cup = inside(pts, CUP_VOLUME, *self.pose("red cup"))
         self.spills.update(in_bottle | in_cup, speeds, dt, lost=pts[:, 2] < OFF_TABLE_Z)
@@ -169,12 +146,6 @@ class Pour(Task):
     def counts(self) -> dict[str, int]:
         """Particles in the bottle, in the cup, spilled and still falling, as last observed."""
         return {**self._counts, "spilled": self.spills.n_spilled, "total": self.particle_count}
-
-    def _required_reset(self) -> str | None:
-        reason = super()._required_reset()
-        if reason is None and self.spills.n_spilled > self.spill_limit:
-            return "spilled"
-        return reason
 
     def in_target(self, obj: str) -> bool:
         return False  # the bottle has no resting place: put down anywhere it is a dropped bottle

@@ -14,18 +14,10 @@ from pydantic import Field
 from hitl_study.registry import TASKS
 from hitl_study.sim import quaternions as Q
 from hitl_study.sim import shapes
-from hitl_study.sim.particles import (
-    OFF_TABLE_Z,
-    ParticleSpec,
-    Particles,
-    SpillTracker,
-    Volume,
-    inside,
-    packed_in_cylinder,
-)
+from hitl_study.sim.particles import OFF_TABLE_Z, ParticleSpec, Volume, inside
 from hitl_study.sim.shapes import Part
-from hitl_study.sim.tasks.base import Region, Task, down_quaternion, held_grasp, sample_separated
-from hitl_study.sim.world import SegmentTarget, World
+from hitl_study.sim.tasks.base import Region, down_quaternion, held_grasp, sample_separated
+from hitl_study.sim.tasks.particle_task import FLOOR, ParticleTask
 from hitl_study.types import Phase
 from hitl_study.view import GuiView
 
@@ -43,7 +35,6 @@ POT_OUTER, POT_INNER, POT_HEIGHT = 0.066, 0.060, 0.05
 POT_MASS = 3.0  # cast iron: the spoon's push along the bottom does not slide it
 BOWL_OUTER, BOWL_INNER, BOWL_HEIGHT = 0.075, 0.069, 0.045
 BOWL_MASS = 0.5
-FLOOR = 0.008  # the containers' floor thickness (shapes.hollow_cylinder's default)
 BEANS = ParticleSpec(radius=0.007, mass=0.002, rgba=(0.55, 0.3, 0.15, 1.0), friction=0.6,
                      rolling_friction=0.01)
 BEAN_COUNT = 30  # chosen by measurement: docs/stage2_tasks.md, "Particles"
@@ -83,7 +74,7 @@ def pitched(tool: np.ndarray, tip_down_deg: float) -> np.ndarray:
 
 
 @TASKS.register("scoop")
-class Scoop(Task):
+class Scoop(ParticleTask):
     """A 24 cm spoon lying on the table, a green pot of beans and a white bowl.
 
     Parameters
@@ -106,6 +97,9 @@ class Scoop(Task):
     upright = ("green pot", "white bowl")
     prompts = {"spoon": "spoon with a square scoop", "green pot": "green pot",
                "white bowl": "white bowl"}
+    particle_spec = BEANS
+    particle_key, particle_prompt = "beans", "beans (brown spheres)"
+    source, source_radius_m = "green pot", POT_INNER * 0.95
 
     def __init__(self, reset_on_drop: bool = True,
                  stuck_after_s: Annotated[float, Field(gt=0, le=600)] = 2.0,
@@ -113,11 +107,9 @@ class Scoop(Task):
                  min_load: Annotated[int, Field(ge=1)] = 3,
                  spill_limit: Annotated[int, Field(ge=0)] = 2,
                  particle_count: Annotated[int, Field(ge=1, le=200)] = BEAN_COUNT) -> None:
-        super().__init__(reset_on_drop, stuck_after_s)
-        self.enough_fraction, self.min_load = enough_fraction, min_load
-        self.spill_limit, self.particle_count = spill_limit, particle_count
-        self.beans: Particles | None = None
-        self.spills = SpillTracker(particle_count)
+        super().__init__(reset_on_drop, stuck_after_s, enough_fraction, spill_limit,
+                         particle_count)
+        self.min_load = min_load
         self._forget()
 
     def _forget(self) -> None:
@@ -129,7 +121,7 @@ class Scoop(Task):
 
     # --------------------------------------------------------------- building
     def _create(self, client: int) -> dict[str, int]:
-        self.beans = Particles(client, BEANS, self.particle_count)
+        self._create_particles(client)
         return {
             "spoon": shapes.compound(client, spoon_parts(), SPOON_MASS, (0.75, 0.75, 0.78, 1.0),
                                      inertial_offset=(0.03, 0.0, -0.02)),
@@ -138,22 +130,6 @@ class Scoop(Task):
             "white bowl": shapes.hollow_cylinder(client, BOWL_OUTER, BOWL_INNER, BOWL_HEIGHT,
                                                  BOWL_MASS, (0.95, 0.95, 0.93, 1.0)),
         }
-
-    def build(self, world: World, seed: int = 0, region: str = "id") -> dict[str, dict]:
-        layout = super().build(world, seed, region)
-        world.prompts["beans"] = [SegmentTarget(b) for b in self.beans.ids]
-        pot = np.array(layout["green pot"]["position"])
-        rng = np.random.default_rng([seed, 1])
-        self.beans.place(packed_in_cylinder(self.particle_count, BEANS.radius, POT_INNER * 0.95,
-                                            pot[2] + FLOOR, pot[:2], rng))
-        self.spills.reset()
-        self._forget()
-        return layout
-
-    def segmentation_prompts(self) -> dict[str, str]:
-        prompts = super().segmentation_prompts()
-        prompts["beans"] = "beans (brown spheres)"
-        return prompts
 
     def _layout(self, rng: np.random.Generator, region: Region) -> dict[str, tuple]:
         spoon_xy, pot_xy, bowl_xy = sample_separated(
@@ -174,7 +150,7 @@ class Scoop(Task):
     def observe(self, time_s: float) -> None:
         dt = max(0.0, time_s - self._last_t)
         super().observe(time_s)
-        pts, speeds = self.beans.positions(), self.beans.speeds()
+        pts, speeds = self.particles.positions(), self.particles.speeds()
         in_pot = inside(pts, POT_VOLUME, *self.pose("green pot"))
         in_bowl = inside(pts, BOWL_VOLUME, *self.pose("white bowl"))
         on_spoon = inside(pts, SCOOP_VOLUME, *self.pose("spoon"))
@@ -218,12 +194,6 @@ class Scoop(Task):
         """Beans in the pot, on the spoon, in the bowl, spilled, still falling, and the load."""
         return {**self._counts, "spilled": self.spills.n_spilled, "load": self.load,
                 "total": self.particle_count}
-
-    def _required_reset(self) -> str | None:
-        reason = super()._required_reset()
-        if reason is None and self.spills.n_spilled > self.spill_limit:
-            return "spilled"
-        return reason
 
     def in_target(self, obj: str) -> bool:
         return False  # the spoon is not put down in the task: a dropped spoon is a reset
