@@ -85,6 +85,8 @@ class ColourCloudView:
 
     def bind(self, config: Any, scene: Any) -> None:
         self.scene = scene
+        # the observation keeps nothing below the crop box's floor (hitl_d_observation)
+        self.floor_z: float | None = float(config.crop_min[2])
 
     def capture(self, cloud: Any, raw: dict) -> dict:
         raw["cloud"] = np.concatenate([cloud.xyz, cloud.rgb], axis=1)
@@ -110,6 +112,8 @@ class SegmentView:
             raise UserInputError(
                 f"hitl_hgd checkpoint needs prompts {missing}, which task {scene.task_name!r} lacks")
         self.scene = scene
+        # the centroids are of every point of a prompt, cropped or not: nothing may be left out
+        self.floor_z = None
         self._segment_prompts = [by_key[k] for k in (config.gripper_prompt, *config.task_objects)]
         self._centroid_prompts = [by_key[k] for k in wanted]
 
@@ -180,7 +184,7 @@ class PolicySource(OrientationSource):
         torch.set_num_threads(self.config.threads)
         self.policy, self.scene = checkpoint, scene
         self.period = max(1, round(scene.world.control_hz / self.config.policy_hz))
-        self._camera = policy_camera(scene, checkpoint.config.camera_size)
+        self._camera = policy_camera(scene, checkpoint.config.camera_size) or scene.camera
         self.view.bind(checkpoint.config, scene)
         self.reset()
 
@@ -192,8 +196,11 @@ class PolicySource(OrientationSource):
     def capture(self, state: RobotState) -> dict:
         """Raw base-frame observation of the scene now (call in the thread that steps the sim)."""
         start = time.perf_counter()
-        cloud = self._camera.point_cloud(self._camera.render(), in_base=True) \
-            if self._camera is not None else self.scene.point_cloud(in_base=True)
+        floor = self.view.floor_z
+        # bodies wholly under the observation's floor are left out of the image: the same
+        # observation, at a fraction of the frame's cost (docs/simulation.md, "Observation speed")
+        hidden = self.scene.bodies_below(floor) if floor is not None else []
+        cloud = self._camera.point_cloud(self._camera.render(hidden), in_base=True)
         raw = {"t0": start, "ee_position": np.asarray(state.ee_position, dtype=float)}
         return self.view.capture(cloud, raw)
 

@@ -1,5 +1,6 @@
 """Speed figures of the simulation: control ticks per second, with and without the camera, FPS, and
-the observation (cloud + labels) with the full and the decimated arm meshes side by side."""
+the observation (cloud + labels) side by side on the old path (the full arm meshes, every body
+drawn) and the new (the decimated arm, the bodies below the observation's floor left out)."""
 
 from __future__ import annotations
 
@@ -51,9 +52,19 @@ def control_rate(ticks: int, camera: CameraConfig | None = None, camera_hz: floa
         return out
 
 
-def _observe(scene: TaskScene) -> int:
+#: the paths timed side by side: the arm's meshes, and whether the bodies below the observation's
+#: floor are left out of the image (``Camera.render(hidden=...)``); the first is the old path
+OBSERVATION_PATHS = {"full": ("full", False), "decimated": ("decimated", False),
+                     "decimated_left_out": ("decimated", True)}
+#: the HITL-D observation's floor: its crop box starts 5 mm above the table top
+#: (policy/configuration.py ``crop_min``; the policy layer is above this one)
+OBSERVATION_FLOOR_Z = 0.005
+
+
+def _observe(scene: TaskScene, left_out: bool) -> int:
     """One observation as the policies take it: the base-frame cloud and a label per point."""
-    cloud = scene.point_cloud(in_base=True)
+    hidden = scene.bodies_below(OBSERVATION_FLOOR_Z) if left_out else []
+    cloud = scene.camera.point_cloud(scene.camera.render(hidden), in_base=True)
     scene.prompt_labels(cloud, scene.prompts())  # label i: the last prompt i whose points it is on
     return len(cloud)
 
@@ -69,44 +80,48 @@ def _arm_triangles(scene: TaskScene) -> int:
 
 def observation_compare(frames: int = 60, task: str = "screwdriver",
                         camera: CameraConfig = STUDY_CAMERA) -> dict:
-    """Per-frame observation time (render, cloud, labels) with the full and the decimated arm meshes.
+    """Per-frame observation time (render, cloud, labels) on the paths of :data:`OBSERVATION_PATHS`.
 
-    Both scenes take the same commands and are observed in alternating order after every second
-    tick, so load on the machine falls on both alike.
+    The scenes take the same commands and are observed in turn, in an order that rotates every
+    frame, after every second tick, so load on the machine falls on all alike.
 
     Returns
     -------
     dict
-        task, width, height, frames; per path (``full``, ``decimated``): arm_triangles,
-        median_ms, mean_ms, min_ms, mean_points; ``speedup`` (full median / decimated median),
-        ``goal_speedup`` and ``meets_goal``.
+        task, width, height, frames, floor_z; per path (``full``, ``decimated``,
+        ``decimated_left_out``): arm_triangles, median_ms, mean_ms, min_ms, mean_points;
+        ``speedup`` (full median / decimated_left_out median: the old path over the new),
+        ``speedup_meshes`` (full / decimated), ``goal_speedup`` and ``meets_goal``.
     """
-    scenes = {kind: TaskScene(task, seed=0, camera=camera, arm_meshes=kind) for kind in ("full", "decimated")}
-    times: dict[str, list[float]] = {kind: [] for kind in scenes}
-    points: dict[str, list[int]] = {kind: [] for kind in scenes}
+    scenes = {name: TaskScene(task, seed=0, camera=camera, arm_meshes=arm)
+              for name, (arm, _) in OBSERVATION_PATHS.items()}
+    names = list(scenes)
+    times: dict[str, list[float]] = {name: [] for name in scenes}
+    points: dict[str, list[int]] = {name: [] for name in scenes}
     try:
         for k in range(frames + 1):
-            order = list(scenes) if k % 2 == 0 else list(scenes)[::-1]
-            for kind in order:
+            for name in names[k % len(names):] + names[:k % len(names)]:
                 for j in range(2):
-                    scenes[kind].step(_wiggle(2 * k + j))
+                    scenes[name].step(_wiggle(2 * k + j))
                 start = time.perf_counter()
-                n = _observe(scenes[kind])
+                n = _observe(scenes[name], OBSERVATION_PATHS[name][1])
                 if k:  # the first is a warm-up
-                    times[kind].append(time.perf_counter() - start)
-                    points[kind].append(n)
-        out: dict = {"task": task, "width": camera.width, "height": camera.height, "frames": frames}
-        for kind, scene in scenes.items():
-            ms = np.asarray(times[kind]) * 1e3
-            out[kind] = {"arm_triangles": _arm_triangles(scene), "median_ms": round(float(np.median(ms)), 2),
+                    times[name].append(time.perf_counter() - start)
+                    points[name].append(n)
+        out: dict = {"task": task, "width": camera.width, "height": camera.height, "frames": frames,
+                     "floor_z": OBSERVATION_FLOOR_Z}
+        for name, scene in scenes.items():
+            ms = np.asarray(times[name]) * 1e3
+            out[name] = {"arm_triangles": _arm_triangles(scene), "median_ms": round(float(np.median(ms)), 2),
                          "mean_ms": round(float(ms.mean()), 2), "min_ms": round(float(ms.min()), 2),
-                         "mean_points": int(np.mean(points[kind]))}
+                         "mean_points": int(np.mean(points[name]))}
     finally:
         for scene in scenes.values():
             scene.close()
-    ratio = out["full"]["median_ms"] / out["decimated"]["median_ms"]
-    out.update(speedup=round(ratio, 2), goal_speedup=OBSERVATION_GOAL_RATIO,
-               meets_goal=bool(ratio >= OBSERVATION_GOAL_RATIO))
+    ratio = out["full"]["median_ms"] / out["decimated_left_out"]["median_ms"]
+    out.update(speedup=round(ratio, 2),
+               speedup_meshes=round(out["full"]["median_ms"] / out["decimated"]["median_ms"], 2),
+               goal_speedup=OBSERVATION_GOAL_RATIO, meets_goal=bool(ratio >= OBSERVATION_GOAL_RATIO))
     return out
 
 
@@ -133,7 +148,7 @@ def fps_compare(n_points: int = 50_000, n_samples: int = 1024, repeats: int = 3)
 
 def run_benchmarks(quick: bool = False) -> dict:
     """All simulation figures (goals: >= 50x real time headless, >= 3x with a 10 Hz point cloud,
-    the observation >= 3x faster with the decimated arm than with the full one).
+    the observation >= 3x faster on the new path than on the old).
 
     Returns
     -------

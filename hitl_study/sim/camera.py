@@ -7,6 +7,8 @@ prompted segmentation).
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,8 +160,17 @@ class Camera:
         pixel = np.arange(c.width * c.height, dtype=np.intp)[:, None] * 4
         self._rgb_bytes = (pixel + np.arange(3)).reshape(-1)
 
-    def render(self) -> Frame:
+    def render(self, hidden: Sequence[int] = ()) -> Frame:
         """Render RGB, metric depth and segmentation (TinyRenderer, works headless).
+
+        Parameters
+        ----------
+        hidden : sequence of int
+            Bodies left out of this image (drawn fully transparent, which TinyRenderer skips,
+            and given their colours back after it): where they were, the image shows what lies
+            behind them. For the bodies an observation discards anyway
+            (:meth:`hitl_study.sim.scene.TaskScene.bodies_below`); their pixels are most of a
+            frame's cost (docs/simulation.md, "Observation speed").
 
         Returns
         -------
@@ -167,10 +178,11 @@ class Camera:
         """
         c = self.config
         self.renders += 1
-        _, _, rgba, depth_buf, seg = p.getCameraImage(
-            c.width, c.height, self._view, self._proj, renderer=p.ER_TINY_RENDERER,
-            flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=self.client,
-        )
+        with _left_out(self.client, hidden):
+            _, _, rgba, depth_buf, seg = p.getCameraImage(
+                c.width, c.height, self._view, self._proj, renderer=p.ER_TINY_RENDERER,
+                flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=self.client,
+            )
         # PyBullet hands over fresh uint8 / float32 / int32 arrays: no copy where none is needed
         rgba = np.reshape(rgba, (c.height, c.width, 4)).astype(np.uint8, copy=False)
         depth_buf = np.reshape(depth_buf, (c.height, c.width))
@@ -237,3 +249,23 @@ class Camera:
             v, u = np.indices(shape).reshape(2, -1)
             offsets = self._offsets[shape] = (u + 0.5 - c.width / 2, v + 0.5 - c.height / 2)
         return offsets
+
+
+@contextmanager
+def _left_out(client: int, bodies: Sequence[int]) -> Iterator[None]:
+    """Every visual shape of ``bodies`` transparent inside the block, its own colour again after."""
+    shapes = []
+    for body in bodies:
+        per_link: dict[int, int] = {}
+        for row in p.getVisualShapeData(body, physicsClientId=client):
+            link = row[1]
+            shapes.append((body, link, per_link.setdefault(link, 0), row[7]))
+            per_link[link] += 1
+    for body, link, index, _ in shapes:
+        p.changeVisualShape(body, link, shapeIndex=index, rgbaColor=(1.0, 1.0, 1.0, 0.0),
+                            physicsClientId=client)
+    try:
+        yield
+    finally:
+        for body, link, index, colour in shapes:
+            p.changeVisualShape(body, link, shapeIndex=index, rgbaColor=colour, physicsClientId=client)

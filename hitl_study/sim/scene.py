@@ -204,6 +204,23 @@ class TaskScene:
             cloud = cloud.select(np.all((cloud.xyz >= lo) & (cloud.xyz <= hi), axis=1))
         return cloud
 
+    def bodies_below(self, z: float) -> list[int]:
+        """Bodies an image can leave out when every point below height ``z`` is discarded.
+
+        Seen from a camera above ``z``, whatever a body lying wholly below ``z`` hides is
+        further down still, so leaving it out of the image (``Camera.render(hidden=...)``)
+        changes no point at or above ``z``. With a viewer open nothing is left out: the viewer
+        would show the body flicker.
+
+        Returns
+        -------
+        list of int
+            Body ids (the table, and anything lying on it lower than ``z``).
+        """
+        if self.world.gui or self.camera.position[2] <= z:
+            return []
+        return self.world.bodies_below(z)
+
     def prompts(self) -> list[str]:
         """Segmentation prompts this scene answers."""
         return list(self.world.prompts)

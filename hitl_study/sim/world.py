@@ -188,6 +188,17 @@ class World:
         body = self.robot.grasped_body
         return next((n for n, b in self.objects.items() if b == body), None)
 
+    def bodies_below(self, z: float) -> list[int]:
+        """Ids of the bodies whose every link's bounding box lies wholly below height ``z``."""
+        c = self.client
+        below = []
+        for index in range(p.getNumBodies(physicsClientId=c)):
+            body = p.getBodyUniqueId(index, physicsClientId=c)
+            links = range(-1, p.getNumJoints(body, physicsClientId=c))
+            if max(p.getAABB(body, link, physicsClientId=c)[1][2] for link in links) < z:
+                below.append(body)
+        return below
+
     def tick(self) -> None:
         """One control tick: IK on the current command, then the physics sub-steps."""
         self.robot.control_tick()

@@ -10,7 +10,7 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from hitl_study.control.policy_source import ColourCloudView, PolicySource, PolicySourceConfig
+from hitl_study.control.policy_source import ColourCloudView, PolicySource, PolicySourceConfig, policy_camera
 from hitl_study.operators.demonstrator import DemoStep
 from hitl_study.policy import keys as K
 from hitl_study.policy.dataset import load_demonstrations, write_demonstrations
@@ -168,3 +168,30 @@ def test_stage1_targets_sit_far_from_the_euler_seam(layout):
         config = dataclasses.replace(make_config("hitl_d"),
                                      euler_reference=tuple(Rotation.from_matrix(ref).as_quat()))
         np.testing.assert_allclose(reference_matrix(config), ref, atol=1e-9)
+
+
+@pytest.mark.parametrize("task", ["screwdriver", "unstack", "pour"])
+def test_leaving_out_what_the_crop_discards_changes_no_observation(task):
+    # the policy's camera leaves the table out of its images (sim/scene.py bodies_below); the
+    # observations must be those of the full image, bit for bit, as the arm moves
+    from hitl_study.types import TwistCommand
+
+    policy = _policy(make_config("hitl_d"))
+    scene = TaskScene(task, seed=0, camera=STUDY_CAMERA)
+    try:
+        source, _ = _run_time(policy, scene)
+        assert scene.world.table in scene.bodies_below(policy.config.crop_min[2])
+        for k in range(4):
+            for _ in range(6):
+                scene.step(TwistCommand(linear=np.array([0.03, -0.02 * k, -0.03]),
+                                        angular=np.array([0.2, 0.0, -0.3])))
+            state = scene.robot_state()
+            left_out = source.observe(source.capture(state))
+            camera = policy_camera(scene, policy.config.camera_size) or scene.camera
+            full = source.view.capture(camera.point_cloud(camera.render(), in_base=True),
+                                       {"t0": 0.0, "ee_position": np.asarray(state.ee_position)})
+            reference = source.observe(full)
+            for key in (K.OBS_POINT_CLOUD, K.OBS_STATE):
+                assert np.array_equal(left_out[key], reference[key]), (task, k, key)
+    finally:
+        scene.close()

@@ -1,4 +1,5 @@
 import numpy as np
+import pybullet as p
 import pytest
 
 from hitl_study.errors import UserInputError
@@ -155,3 +156,31 @@ def test_point_cloud_and_labels_equal_the_reference_bit_for_bit(config):
         odd = cloud.select(np.arange(len(cloud)) < 50)
         odd = type(odd)(odd.xyz, odd.rgb, odd.body - 100, odd.link, odd.frame)
         assert not scene.prompt_labels(odd, prompts).any()
+
+
+def test_a_body_left_out_of_an_image_shows_what_is_behind_it_and_keeps_its_colour():
+    with TaskScene("screwdriver", seed=0) as scene:
+        client, table = scene.world.client, scene.world.table
+        before = p.getVisualShapeData(table, physicsClientId=client)
+        full = scene.camera.render()
+        without = scene.camera.render(hidden=[table])
+        assert p.getVisualShapeData(table, physicsClientId=client) == before
+        on_table = full.body == table
+        assert on_table.mean() > 0.5  # the table is most of the picture
+        assert not (without.body == table).any()
+        # where the table was drawn nothing is behind it; every other pixel is unchanged
+        assert np.isinf(without.depth[on_table]).all()
+        assert np.array_equal(without.depth[~on_table], full.depth[~on_table])
+        assert np.array_equal(without.rgb[~on_table], full.rgb[~on_table])
+        assert np.array_equal(scene.camera.render().depth, full.depth)
+
+
+def test_bodies_below_a_height_are_the_table_and_what_lies_flat_under_it():
+    with TaskScene("screwdriver", seed=0) as scene:
+        assert scene.bodies_below(0.005) == [scene.world.table]
+        assert scene.bodies_below(-0.5) == []
+        # everything on the table is lower than 30 cm, the arm is not
+        low = set(scene.bodies_below(0.3))
+        assert set(scene.world.objects.values()) | {scene.world.table} == low
+        # from a camera not above the height nothing may be left out
+        assert scene.bodies_below(float(scene.camera.position[2]) + 0.01) == []

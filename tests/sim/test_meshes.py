@@ -161,15 +161,22 @@ def test_unknown_arm_meshes_is_refused():
         TaskScene("unstack", arm_meshes="coarse")
 
 
-def test_bench_reports_both_paths_side_by_side():
-    from hitl_study.sim.bench import observation_compare
+def test_bench_reports_the_paths_side_by_side():
+    from hitl_study.policy.presets import make_config
+    from hitl_study.sim.bench import OBSERVATION_FLOOR_Z, observation_compare
 
+    # the bench's new path leaves out what HITL-D's crop box discards
+    assert OBSERVATION_FLOOR_Z == make_config("hitl_d").crop_min[2]
     out = observation_compare(frames=4)
     assert out["full"]["arm_triangles"] == 86_948
     assert out["decimated"]["arm_triangles"] < 0.2 * 86_948
+    assert out["decimated_left_out"]["arm_triangles"] == out["decimated"]["arm_triangles"]
     assert out["full"]["mean_points"] > 10_000 and out["decimated"]["mean_points"] > 10_000
-    assert out["speedup"] == pytest.approx(out["full"]["median_ms"] / out["decimated"]["median_ms"], abs=0.01)
-    assert out["speedup"] > 1.0  # measured ~2.6x; only the direction is safe under a loaded machine
+    # the table is ~3/4 of the picture and is left out
+    assert out["decimated_left_out"]["mean_points"] < 0.5 * out["decimated"]["mean_points"]
+    ratio = out["full"]["median_ms"] / out["decimated_left_out"]["median_ms"]
+    assert out["speedup"] == pytest.approx(ratio, abs=0.01)
+    assert out["speedup"] > 1.0  # only the direction is safe under a loaded machine
     assert out["meets_goal"] == (out["speedup"] >= out["goal_speedup"])
 
 
