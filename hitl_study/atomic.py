@@ -233,12 +233,17 @@ def replace_dir_atomically(target: str | Path, *,
 def write_json_atomic(path: Path, document: Any) -> None:
     """Write JSON to a temporary file beside ``path``, fsync it, then rename it over ``path``
     (a killed writer leaves the previous file or none)."""
+    write_bytes_atomic(path, (json.dumps(document, indent=2) + "\n").encode("utf-8"))
+
+
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file beside ``path``, fsync it, then rename it over ``path``
+    (a killed writer leaves the previous file or none)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(document, handle, indent=2)
-            handle.write("\n")
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)

@@ -21,7 +21,9 @@ def simulate(
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Seed of the participants' draws."),
     jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
     backend: str = typer.Option("local", "--backend", help="Where the sessions run: local "
-                                "(processes) or ray (a Ray instance started here with --jobs CPUs)."),
+                                "(processes) or ray (each session a Ray task)."),
+    address: str = typer.Option(None, "--address", help="A running Ray cluster (with --backend "
+                                "ray; default: start one here with --jobs CPUs)."),
 ) -> None:
     """Run full sessions with simulated participants (flagged synthetic); resumes unfinished ones."""
     from hitl_study.atomic import check_output_dir
@@ -31,11 +33,12 @@ def simulate(
 
     from hitl_study.workflows.backends import check_backend
 
-    check_backend(backend, None)
+    check_backend(backend, address)
     check_output_dir(data)
     # bad input fails here, before any worker or store starts
     validate_protocol(protocol, checkpoints=PolicyCheckpoints())
-    sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend)
+    sessions = simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend,
+                              address=address)
     console = Console(stderr=True)
     for s in sessions:
         extra = " (resumed)" if s.resumed else ""

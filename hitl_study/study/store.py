@@ -9,7 +9,9 @@ files under ``trajectories/``, referenced from the trial row and never overwritt
 
 Which files open as a store is :mod:`hitl_study.study.store_file`'s concern (only a missing file
 starts a new one), as is the one retry loop on a locked store; the read-only queries are
-:mod:`hitl_study.study.store_queries`'; one process per participant is :mod:`hitl_study.study.claims`'.
+:mod:`hitl_study.study.store_queries`'; one process per participant is :mod:`hitl_study.study.claims`';
+a session's records taken out of one store and committed whole into another (a session run on
+a Ray worker) are :mod:`hitl_study.study.store_records`'.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from hitl_study.study.counterbalance import next_slot
 from hitl_study.study.store_file import (SCHEMA_VERSION, create_store_file, is_lock_error, open_store_file,
                                          prepare_data_dir, retry_while_locked)
 from hitl_study.study.store_queries import StoreQueries
+from hitl_study.study.store_records import SessionRecords
 from hitl_study.types import SessionStatus, TrialOutcome
 
 __all__ = ["DB_NAME", "SCHEMA_VERSION", "SessionRow", "Store", "StoreLockedError", "now_iso",
@@ -58,10 +61,11 @@ class SessionRow:
     provenance: dict
 
 
-class Store(StoreQueries):
+class Store(StoreQueries, SessionRecords):
     """The SQLite store of one study data directory.
 
-    Its read-only queries (events, trials, export records ...) are :class:`StoreQueries`'.
+    Its read-only queries (events, trials, export records ...) are :class:`StoreQueries`'; taking
+    a session's records out and committing them whole are :class:`SessionRecords`'.
 
     Parameters
     ----------

@@ -9,6 +9,10 @@ A process loads each checkpoint once: policies are kept by the SHA-256 of their 
 worker reuses one across blocks and participants, and a file rewritten in place is loaded again.
 Reuse is safe because a policy keeps no state between queries (each draws its noise from a
 generator seeded anew, :meth:`~hitl_study.policy.modeling.DiffusionPolicy.predict_batch`).
+
+A Ray worker on another machine is given the files by the driver rather than finding them on
+its own disk (:mod:`hitl_study.workflows.ray_sessions`): :func:`use_shipped_checkpoint` makes a
+request's path name the shipped copy in this process, before any other place is looked at.
 """
 
 from __future__ import annotations
@@ -23,10 +27,14 @@ from hitl_study.types import CheckpointRequest
 
 #: SHA-256 of a checkpoint file -> its loaded policy (this process's).
 _LOADED: dict[str, Any] = {}
+#: A request's path as the controller names it -> the copy the driver shipped (this process's).
+_SHIPPED: dict[str, Path] = {}
 
 
 def candidate_paths(request: CheckpointRequest) -> list[Path]:
-    """Where the requested file may be, in the order looked at."""
+    """Where the requested file may be, in the order looked at (a shipped copy first)."""
+    if str(request.path) in _SHIPPED:
+        return [_SHIPPED[str(request.path)]]
     path = Path(request.path)
     if path.is_absolute():
         return [path]
@@ -80,6 +88,40 @@ def load_checkpoint_policy(request: CheckpointRequest) -> Any:
     return policy
 
 
+def use_shipped_checkpoint(request_path: str, copy: Path) -> None:
+    """Make ``request_path`` (as a controller names it) find ``copy`` in this process."""
+    _SHIPPED[str(request_path)] = Path(copy)
+
+
+def protocol_checkpoints(protocol: Any) -> dict[str, Path]:
+    """Every checkpoint a protocol's methods load, over its tasks.
+
+    Parameters
+    ----------
+    protocol : Protocol
+
+    Returns
+    -------
+    dict
+        The request's path, as its controller names it -> the file on this machine.
+
+    Raises
+    ------
+    UserInputError
+        A file is missing (as :func:`locate_checkpoint`).
+    """
+    from hitl_study.registry import controller_config
+
+    files = {}
+    for method in protocol.methods:
+        controller_type, config = controller_config(method.controller, method.params)
+        for task in protocol.tasks:
+            request = controller_type.checkpoint_request(config, task.task)
+            if request is not None:
+                files[str(request.path)] = locate_checkpoint(request)
+    return files
+
+
 class PolicyCheckpoints:
     """The study core's access to policy checkpoints
     (:class:`~hitl_study.study.apparatus.CheckpointFiles`)."""
@@ -112,4 +154,4 @@ def bind_controller(controller: Any, controller_type: Any, scene: Any,
 
 
 __all__ = ["PolicyCheckpoints", "bind_controller", "candidate_paths", "load_checkpoint_policy",
-           "locate_checkpoint"]
+           "locate_checkpoint", "protocol_checkpoints", "use_shipped_checkpoint"]

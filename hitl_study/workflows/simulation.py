@@ -1,9 +1,11 @@
 """Whole sessions with simulated participants, in parallel processes, into a study's store.
 
-Each worker process opens its own :class:`~hitl_study.study.store.Store` on the same data
+Each local worker process opens its own :class:`~hitl_study.study.store.Store` on the same data
 directory (SQLite WAL lets them write side by side); sessions are flagged synthetic and live in the
 same store as real ones. Completed participants are skipped and interrupted ones resumed, so
 running the same command again after a crash finishes the study without redoing a finished trial.
+On Ray the sessions run away from the store and the driver commits each whole
+(:mod:`hitl_study.workflows.ray_sessions`).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +52,7 @@ def participant_ids(n: int) -> list[str]:
 
 def simulate_participant(protocol_path: str | Path, data_dir: str | Path, participant: str,
                          seed: int = 0, queue: Any = None) -> SimulatedSession:
-    """Run (or resume, or skip) one simulated participant's session.
+    """Run (or resume, or skip) one simulated participant's session in the study's store.
 
     Parameters
     ----------
@@ -67,21 +69,11 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
     -------
     SimulatedSession
     """
-    import torch
-
-    torch.set_num_threads(1)
-    from hitl_study.operators.params import draw_participant, participant_seed
-    from hitl_study.operators.participant import SimulatedParticipant
-    from hitl_study.operators.respondent import SimulatedRespondent
     from hitl_study.study.protocol import load_protocol
-    from hitl_study.study.runner import run_session
     from hitl_study.study.store import Store, retry_while_locked
-    from hitl_study.workflows.sim_apparatus import SimApparatus
 
     started = time.monotonic()
     loaded = load_protocol(protocol_path)
-    pseed = participant_seed(seed, participant)
-    params = draw_participant(pseed)
     say = queue.put if queue is not None else None
 
     def attempt() -> SimulatedSession:
@@ -90,20 +82,61 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
             if existing is not None and existing.status == SessionStatus.COMPLETED:
                 return SimulatedSession(participant, "skipped", False, 0,
                                         time.monotonic() - started)
-            source = SimulatedParticipant(params, seed=pseed, control_hz=loaded.protocol.control_hz)
-            apparatus = SimApparatus(source, control_hz=loaded.protocol.control_hz)
-            try:
-                summary = run_session(loaded, store, participant, apparatus,
-                                      SimulatedRespondent(params, seed=pseed),
-                                      resume=existing is not None, synthetic=True, progress=say)
-            finally:
-                apparatus.close()
-        return SimulatedSession(participant, summary.status, summary.resumed, summary.trials_run,
-                                time.monotonic() - started)
+            run = run_simulated_session(loaded, store, participant, seed,
+                                        resume=existing is not None, progress=say)
+        return replace(run, seconds=time.monotonic() - started)
 
     # a worker that lost the write lock to the others for the whole busy timeout reopens the
     # store and resumes its session, waiting a little longer each time
     return retry_while_locked(attempt, tries=LOCK_RETRIES + 1, pause_s=lambda failures: 0.5 * failures)
+
+
+def run_simulated_session(loaded: Any, store: Any, participant: str, seed: int, *, resume: bool,
+                          progress: Callable[[Any], None] | None = None) -> SimulatedSession:
+    """One simulated participant's session through the runner, into ``store``.
+
+    The one place a simulated participant, its apparatus and its respondent are made for a
+    session, whichever store it runs into (the study's, or a Ray worker's scratch store).
+
+    Parameters
+    ----------
+    loaded : LoadedProtocol
+    store : Store
+    participant : str
+    seed : int
+        Seeds the participant's draw together with the id (the same draw for every method).
+    resume : bool
+        Continue the participant's session in ``store`` (it must have one).
+    progress : callable, optional
+        Receives each :class:`~hitl_study.study.apparatus.SessionStep`.
+
+    Returns
+    -------
+    SimulatedSession
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    from hitl_study.operators.params import draw_participant, participant_seed
+    from hitl_study.operators.participant import SimulatedParticipant
+    from hitl_study.operators.respondent import SimulatedRespondent
+    from hitl_study.study.runner import run_session
+    from hitl_study.workflows.sim_apparatus import SimApparatus
+
+    started = time.monotonic()
+    pseed = participant_seed(seed, participant)
+    params = draw_participant(pseed)
+    control_hz = loaded.protocol.control_hz
+    source = SimulatedParticipant(params, seed=pseed, control_hz=control_hz)
+    apparatus = SimApparatus(source, control_hz=control_hz)
+    try:
+        summary = run_session(loaded, store, participant, apparatus,
+                              SimulatedRespondent(params, seed=pseed), resume=resume,
+                              synthetic=True, progress=progress)
+    finally:
+        apparatus.close()
+    return SimulatedSession(participant, summary.status, summary.resumed, summary.trials_run,
+                            time.monotonic() - started)
 
 
 def _total_trials(protocol_path: str | Path) -> int:
@@ -130,7 +163,7 @@ class _Throughput:
 
 def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants: int,
                    seed: int = 0, jobs: int = 1, show_progress: bool = True,
-                   backend: str = "local") -> list[SimulatedSession]:
+                   backend: str = "local", address: str | None = None) -> list[SimulatedSession]:
     """Simulate ``participants`` sessions (``S01`` ..), ``jobs`` at a time, with a progress bar.
 
     Parameters
@@ -145,10 +178,14 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
         Show one rich progress bar of finished trials across all workers, with its ETA and the
         real-time factor (simulated seconds finished per wall-clock second, all workers together).
     backend : {"local", "ray"}
-        Where the sessions run: this process or local worker processes, or one Ray task each on
-        a Ray instance started here. Either way each session writes to the study's store itself
-        (its own connection, as local workers do), so the workers share this machine's disk
-        (docs/scale_out.md).
+        Where the sessions run. ``local``: this process or local worker processes, each session
+        writing to the study's store itself, trial by trial. ``ray``: one Ray task each, on a Ray
+        instance started here or on the cluster at ``address``; the driver claims every
+        session's counterbalancing slot in the store first, each task runs into a scratch store
+        of its own and returns the session's records, and the driver commits each session whole
+        (:mod:`hitl_study.workflows.ray_sessions`, docs/scale_out.md).
+    address : str, optional
+        A running Ray cluster (``ray start --head`` prints it; only with ``backend="ray"``).
 
     Returns
     -------
@@ -168,7 +205,7 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
     from hitl_study.study.store import Store
     from hitl_study.workflows.backends import check_backend
 
-    check_backend(backend, None)
+    check_backend(backend, address)
     ids = participant_ids(participants)
     total = _total_trials(protocol_path) * len(ids)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -183,13 +220,19 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
             progress.update(bar, advance=int(step.kind == StepKind.TRIAL), speed=throughput.label())
 
         Store(data_dir).close()  # create it here, once, before workers open it side by side
-        run = _RUNNERS["ray" if backend == "ray" else "here" if jobs <= 1 else "pool"]
-        results = run(str(protocol_path), str(data_dir), ids, seed, jobs, show)
+        if backend == "ray":
+            from hitl_study.workflows.ray_sessions import simulate_on_ray
+
+            results = simulate_on_ray(protocol_path, data_dir, ids, seed, jobs, address, show)
+        else:
+            run = _RUNNERS["here" if jobs <= 1 else "pool"]
+            results = run(str(protocol_path), str(data_dir), ids, seed, jobs, show)
         progress.update(bar, completed=total)
     return [results[pid] for pid in ids]
 
 
-def _drain(queue: Any, show: Callable[[Any], None]) -> None:
+def drain_steps(queue: Any, show: Callable[[Any], None]) -> None:
+    """Show every step waiting in ``queue``."""
     while not queue.empty():
         show(queue.get())
 
@@ -203,7 +246,7 @@ def _simulate_here(protocol_path: str, data_dir: str, ids: list[str], seed: int,
     results = {}
     for pid in ids:
         results[pid] = simulate_participant(protocol_path, data_dir, pid, seed, steps)
-        _drain(steps, show)
+        drain_steps(steps, show)
     return results
 
 
@@ -223,36 +266,10 @@ def _simulate_in_pool(protocol_path: str, data_dir: str, ids: list[str], seed: i
             for future in done:
                 results[futures[future]] = future.result()
             pending -= done
-            _drain(steps, show)
+            drain_steps(steps, show)
             time.sleep(0.2)
-        _drain(steps, show)
+        drain_steps(steps, show)
     return results
 
 
-def _simulate_on_ray(protocol_path: str, data_dir: str, ids: list[str], seed: int, jobs: int,
-                     show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
-    """Each session a Ray task on a Ray instance started here with ``jobs`` CPUs."""
-    import ray
-    from ray.util.queue import Queue
-
-    started_here = not ray.is_initialized()
-    if started_here:
-        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-    try:
-        steps = Queue()
-        remote = ray.remote(num_cpus=1)(simulate_participant)
-        refs = {remote.remote(protocol_path, data_dir, pid, seed, steps): pid for pid in ids}
-        results, pending = {}, list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
-            for ref in done:
-                results[refs[ref]] = ray.get(ref)
-            _drain(steps, show)
-        _drain(steps, show)
-        return results
-    finally:
-        if started_here:
-            ray.shutdown()
-
-
-_RUNNERS = {"here": _simulate_here, "pool": _simulate_in_pool, "ray": _simulate_on_ray}
+_RUNNERS = {"here": _simulate_here, "pool": _simulate_in_pool}
