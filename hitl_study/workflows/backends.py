@@ -9,8 +9,9 @@ worker processes; ``ray`` runs each as a Ray task, on a Ray instance this proces
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from typing import Any
 
 from hitl_study.errors import UserInputError
@@ -26,6 +27,50 @@ def check_backend(backend: str, address: str | None) -> None:
         raise UserInputError("--address names a Ray cluster: add --backend ray")
     if backend == "ray":
         import ray  # noqa: F401  (a missing extra is named here, in one line, before any work)
+
+
+@contextmanager
+def ray_instance(jobs: int, address: str | None) -> Iterator[None]:
+    """Ray for the length of one run, on the cluster at ``address`` or started here.
+
+    An instance this process already initialised is used as it is. One started or joined here
+    is left at the end (a started one stops; a cluster keeps running).
+
+    Parameters
+    ----------
+    jobs : int
+        CPUs of the instance started here (ignored with ``address``).
+    address : str, optional
+        A running Ray cluster (``ray start --head`` prints it).
+
+    Raises
+    ------
+    UserInputError
+        No Ray cluster answers at ``address``.
+    """
+    import ray
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        options = {"address": address} if address else {"num_cpus": jobs}
+        try:
+            ray.init(include_dashboard=False, log_to_driver=False, **options)
+        except ConnectionError as exc:
+            raise UserInputError(f"--address {address}: {_why_not_connected(exc)}") from None
+    try:
+        yield
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _why_not_connected(exc: ConnectionError) -> str:
+    """One line on why Ray could not join a cluster (its own error is many lines long)."""
+    if "AuthToken" in str(exc.__cause__):
+        # `ray start` turns token authentication on: the driver must present the cluster's token
+        return ("the Ray cluster refused this process's token: set RAY_AUTH_MODE=token, with the "
+                "head's token in ~/.ray/auth_token or RAY_AUTH_TOKEN (docs/scale_out.md)")
+    return "no Ray cluster answers there; start one with `ray start --head` (docs/scale_out.md)"
 
 
 def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: str = "local",
@@ -74,11 +119,7 @@ def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
     import ray
     from rich.progress import Progress
 
-    started_here = not ray.is_initialized()
-    if started_here:
-        options = {"address": address} if address else {"num_cpus": jobs}
-        ray.init(include_dashboard=False, log_to_driver=False, **options)
-    try:
+    with ray_instance(jobs, address):
         remote = ray.remote(num_cpus=1)(function)
         refs = [remote.remote(**u) for u in units]
         order = {ref: i for i, ref in enumerate(refs)}
@@ -92,9 +133,6 @@ def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
                     results[order[ref]] = ray.get(ref)
                     progress.advance(bar)
         return results
-    finally:
-        if started_here:
-            ray.shutdown()
 
 
-__all__ = ["BACKENDS", "check_backend", "run_units"]
+__all__ = ["BACKENDS", "check_backend", "ray_instance", "run_units"]

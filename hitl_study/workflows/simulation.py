@@ -220,15 +220,22 @@ def simulate_study(protocol_path: str | Path, data_dir: str | Path, participants
             progress.update(bar, advance=int(step.kind == StepKind.TRIAL), speed=throughput.label())
 
         Store(data_dir).close()  # create it here, once, before workers open it side by side
-        if backend == "ray":
-            from hitl_study.workflows.ray_sessions import simulate_on_ray
-
-            results = simulate_on_ray(protocol_path, data_dir, ids, seed, jobs, address, show)
-        else:
-            run = _RUNNERS["here" if jobs <= 1 else "pool"]
-            results = run(str(protocol_path), str(data_dir), ids, seed, jobs, show)
+        results = _run_sessions(backend, protocol_path, data_dir, ids, seed, jobs, address, show)
         progress.update(bar, completed=total)
     return [results[pid] for pid in ids]
+
+
+def _run_sessions(backend: str, protocol_path: str | Path, data_dir: str | Path, ids: list[str],
+                  seed: int, jobs: int, address: str | None,
+                  show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
+    """The sessions on ``backend``: Ray tasks committed by this driver, or local processes
+    writing to the store themselves."""
+    if backend == "ray":
+        from hitl_study.workflows.ray_sessions import simulate_on_ray
+
+        return simulate_on_ray(protocol_path, data_dir, ids, seed, jobs, address, show)
+    run = _RUNNERS["here" if jobs <= 1 else "pool"]
+    return run(str(protocol_path), str(data_dir), ids, seed, jobs, show)
 
 
 def drain_steps(queue: Any, show: Callable[[Any], None]) -> None:

@@ -12,6 +12,7 @@ STORE_MODULES = {
     "study/store.py",
     "study/store_file.py",
     "study/store_queries.py",
+    "study/store_records.py",
 }
 
 SQL_CALLS = {"execute", "executemany", "executescript"}

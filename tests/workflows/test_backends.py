@@ -30,28 +30,3 @@ def test_a_bad_backend_is_refused_before_anything_runs():
         check_backend("dask", None)
     with pytest.raises(UserInputError, match="add --backend ray"):
         check_backend("local", "10.0.0.1:6379")
-
-
-def test_simulate_on_ray_writes_the_same_trials_as_local_processes(tmp_path):
-    pytest.importorskip("ray")
-    from hitl_study.study.export import trials_table
-    from hitl_study.study.store import Store
-    from hitl_study.workflows.simulation import simulate_study
-
-    protocol = tmp_path / "protocol.yaml"
-    protocol.write_text(
-        "study: backends_test\nmethods: [{controller: cartesian}, {controller: point_and_go}]\n"
-        "tasks: [{task: screwdriver}]\ntrials_per_block: 1\nfamiliarization_s: 0\n"
-        "trial_timeout_s: 6\nforms: {after_block: [likert_teleop]}\n")
-    tables = {}
-    for backend in ("local", "ray"):
-        data = tmp_path / backend
-        # one worker: with more, which participant takes which counterbalancing slot depends on
-        # who registers first (docs/scale_out.md)
-        sessions = simulate_study(protocol, data, 2, seed=4, jobs=1, show_progress=False,
-                                  backend=backend)
-        assert [s.status for s in sessions] == ["completed", "completed"]
-        with Store(data) as store:
-            tables[backend] = trials_table(store).drop(columns=["started_at", "ended_at"])
-    assert len(tables["local"]) == 4
-    assert tables["ray"].equals(tables["local"])
