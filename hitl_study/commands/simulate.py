@@ -19,7 +19,8 @@ def simulate(
     participants: int = typer.Option(..., "--participants", min=1, help="Number of simulated participants (S01 ..)."),
     data: Path = typer.Option(..., "--data", help="Study data directory (created when missing)."),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Seed of the participants' draws."),
-    jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes."),
+    jobs: int = typer.Option(1, "--jobs", min=1, help="Parallel worker processes (local), or the "
+                             "CPUs of the Ray instance started here (ray without --address)."),
     backend: str = typer.Option("local", "--backend", help="Where the sessions run: local "
                                 "(processes) or ray (each session a Ray task)."),
     address: str = typer.Option(None, "--address", help="A running Ray cluster (with --backend "

@@ -27,6 +27,7 @@ from typing import Any
 
 from hitl_study.errors import UserInputError
 from hitl_study.types import SessionStatus
+from hitl_study.workflows.backends import ray_instance
 from hitl_study.workflows.simulation import SimulatedSession, drain_steps, run_simulated_session
 
 #: Where a worker keeps the checkpoints it was shipped, as ``<sha256><suffix>``: shipped once per
@@ -66,32 +67,23 @@ def simulate_on_ray(protocol_path: str | Path, data_dir: str | Path, ids: list[s
     from hitl_study.study.store import Store
 
     loaded = load_protocol(protocol_path)
-    with Store(data_dir) as store:  # held open: its participant claims last until the end
+    # connected before anything is claimed: a cluster that does not answer leaves no claims
+    with ray_instance(jobs, address), Store(data_dir) as store:  # its claims last until the end
         claims, results = claim_sessions(store, loaded, ids)
-        if not claims:
-            return results
-        started_here = not ray.is_initialized()
-        if started_here:
-            options = {"address": address} if address else {"num_cpus": jobs}
-            ray.init(include_dashboard=False, log_to_driver=False, **options)
-        try:
-            steps = Queue()
-            files = protocol_files(loaded)
-            shipped = {path: (digest, file.suffix, ray.put(file.read_bytes()))
-                       for path, (digest, file) in _checkpoint_digests(loaded.protocol).items()}
-            remote = ray.remote(num_cpus=1)(run_claimed_session)
-            refs = {remote.remote(files, loaded.path.name, shipped, records, seed, steps): pid
-                    for pid, records in claims.items()}
-            pending = list(refs)
-            while pending:
-                done, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
-                for ref in done:
-                    results[refs[ref]] = _commit(store, *ray.get(ref))
-                drain_steps(steps, show)
+        steps = Queue()
+        files = protocol_files(loaded)
+        shipped = {path: (digest, file.suffix, ray.put(file.read_bytes()))
+                   for path, (digest, file) in _checkpoint_digests(loaded.protocol).items()}
+        remote = ray.remote(num_cpus=1)(run_claimed_session)
+        refs = {remote.remote(files, loaded.path.name, shipped, records, seed, steps): pid
+                for pid, records in claims.items()}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
+            for ref in done:
+                results[refs[ref]] = _commit(store, *ray.get(ref))
             drain_steps(steps, show)
-        finally:
-            if started_here:
-                ray.shutdown()
+        drain_steps(steps, show)
     return results
 
 

@@ -94,6 +94,21 @@ def test_a_session_recorded_trial_by_trial_is_not_taken_over_by_ray(protocol, tm
         claim_sessions(store, load_protocol(protocol), ["S01"])
 
 
+def test_a_second_driver_cannot_claim_what_the_first_holds(protocol, tmp_path):
+    """Claims last while the first driver's store is open: no second slot for one participant."""
+    loaded = load_protocol(protocol)
+    with Store(tmp_path / "study") as first:
+        claim_sessions(first, loaded, ["S01", "S02"])
+        with Store(tmp_path / "study") as second, pytest.raises(
+                UserInputError, match="'S01' is being run by another process"):
+            claim_sessions(second, loaded, ["S01", "S02", "S03"])
+    with Store(tmp_path / "study") as rerun:  # the first driver gone: its claims are kept
+        claims, _ = claim_sessions(rerun, loaded, ["S01", "S02", "S03"])
+        assert [c["session"]["slot"] for c in claims.values()] == [0, 1, 2]
+        assert [c["redone"] for c in claims.values()] == [True, True, False]
+        assert rerun.session_count() == 3
+
+
 def test_ray_sessions_give_the_trials_of_local_ones(protocol, tmp_path):
     """Two Ray CPUs, sessions finishing in any order: slots were claimed in participant order."""
     pytest.importorskip("ray")
