@@ -9,6 +9,7 @@ worker processes; ``ray`` runs each as a Ray task, on a Ray instance this proces
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
@@ -20,13 +21,16 @@ BACKENDS = ("local", "ray")
 
 
 def check_backend(backend: str, address: str | None) -> None:
-    """Refuse an unknown backend, or an address without Ray, before anything runs."""
+    """Refuse an unknown backend, an address without Ray or one nothing answers on, before
+    anything runs."""
     if backend not in BACKENDS:
         raise UserInputError(f"--backend {backend!r}: expected {' or '.join(BACKENDS)}")
     if address is not None and backend != "ray":
         raise UserInputError("--address names a Ray cluster: add --backend ray")
     if backend == "ray":
         import ray  # noqa: F401  (a missing extra is named here, in one line, before any work)
+        if address is not None:
+            _check_reachable(address)
 
 
 @contextmanager
@@ -62,6 +66,21 @@ def ray_instance(jobs: int, address: str | None) -> Iterator[None]:
     finally:
         if started_here:
             ray.shutdown()
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Refuse an address nothing listens on, in one line, before ``ray.init``: Ray itself keeps
+    retrying such an address for many minutes."""
+    if address == "auto":  # Ray finds the cluster this machine belongs to
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise UserInputError(f"--address {address}: expected HOST:PORT (what `ray start --head` prints)")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise UserInputError(f"--address {address}: nothing answers there ({exc.strerror or exc}); "
+                             "start a cluster with `ray start --head` (docs/scale_out.md)") from None
 
 
 def _why_not_connected(exc: ConnectionError) -> str:

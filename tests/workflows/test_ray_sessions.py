@@ -259,3 +259,23 @@ def test_an_address_without_the_ray_backend_is_refused_in_one_line(protocol, tmp
     assert done.stderr.strip().splitlines() == [
         "error: --address names a Ray cluster: add --backend ray"]
     assert not (tmp_path / "study").exists()
+
+
+@pytest.mark.parametrize("address, says", [
+    (None, "nothing answers there"),  # a free port: nothing listens
+    ("no-port-here", "expected HOST:PORT"),
+])
+def test_an_address_nothing_answers_on_is_refused_in_one_line(protocol, tmp_path, address, says):
+    if address is None:
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            address = f"127.0.0.1:{probe.getsockname()[1]}"
+    started = time.monotonic()
+    done = subprocess.run([*CLI, "simulate", str(protocol), "--participants", "1", "--data",
+                           str(tmp_path / "study"), "--backend", "ray", "--address", address],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: --address {address}") and says in lines[0]
+    assert time.monotonic() - started < 60  # Ray alone retries such an address for minutes
+    assert not (tmp_path / "study" / "study.sqlite").exists()
