@@ -230,19 +230,24 @@ def replace_dir_atomically(target: str | Path, *,
         raise
 
 
-def write_json_atomic(path: Path, document: Any) -> None:
-    """Write JSON to a temporary file beside ``path``, fsync it, then rename it over ``path``
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, fsync it, then rename it over ``path``
     (a killed writer leaves the previous file or none)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            json.dump(document, handle, indent=2)
-            handle.write("\n")
+            handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600; a plain file's mode instead
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_json_atomic(path: Path, document: Any) -> None:
+    """Write JSON (indented, a final newline) as :func:`write_text_atomic` does."""
+    write_text_atomic(path, json.dumps(document, indent=2) + "\n")

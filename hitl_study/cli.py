@@ -52,6 +52,7 @@ COMMANDS = {
     "replay": "hitl_study.commands.replay",
     "protocol": "hitl_study.commands.study",
     "tasks": "hitl_study.commands.sim",
+    "experiment": "hitl_study.commands.experiment",
 }
 # Command modules, each owning one concern's commands (registered by their decorators on import).
 COMMAND_MODULES = tuple(dict.fromkeys(COMMANDS.values()))

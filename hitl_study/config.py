@@ -168,6 +168,15 @@ def line_of(document: Any, loc: tuple | str | None) -> int | None:
     return line
 
 
+def placed(exc: UserInputError, document: Any, path: str | Path, loc: tuple) -> UserInputError:
+    """``exc`` (raised without a place) placed in a located document: ``loc`` plus the error's
+    own key, on that key's line of ``path``."""
+    if exc.key is not None:
+        loc = loc + (exc.key,)
+    return UserInputError(exc.message, path=path, line=line_of(document, loc),
+                          key=".".join(str(p) for p in loc))
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file, keeping line numbers; ``UserInputError`` for missing, empty or bad YAML.
 

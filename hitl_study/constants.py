@@ -58,3 +58,42 @@ ALL_TASKS = "all"
 
 #: Seeds are non-negative and fit the 32 bits numpy's legacy seeding and SQLite both take.
 MAX_SEED = 2**32 - 1
+
+# generalization experiments (hitl_study/experiments, docs/experiments.md): one row per evaluation
+# trial; the trial metrics above keep their names (success, completion_time_s, resets, switches)
+TRIAL_ID = "trial_id"
+POLICY_ID = "policy_id"
+N_DEMOS = "n_demos"
+TRAIN_TASK = "train_task"  # the task (with its parameters) the policy's demonstrations are of
+TASK_PARAMS = "task_params"
+VARIANT = "variant"
+REGION = "region"
+LAYOUT_SEED = "layout_seed"
+FAILURE_REASON = "failure_reason"
+QUERIES = "queries"
+ORIENT_MEAN_DEG = "orient_mean_deg"
+ORIENT_MEDIAN_DEG = "orient_median_deg"
+ORIENT_MAX_DEG = "orient_max_deg"
+WALL_S = "wall_s"
+FINISHED_AT = "finished_at"
+EXPERIMENT_TRIAL_COLUMNS = (
+    TRIAL_ID, POLICY_ID, METHOD, N_DEMOS, TRAIN_TASK, TASK, TASK_PARAMS, VARIANT, REGION,
+    LAYOUT_SEED, SUCCESS, COMPLETION_TIME_S, FAILURE_REASON, RESETS_REQUIRED, RESETS_REQUESTED,
+    MODE_SWITCHES, QUERIES, ORIENT_MEAN_DEG, ORIENT_MEDIAN_DEG, ORIENT_MAX_DEG, WALL_S, FINISHED_AT,
+)
+#: Columns that depend on the machine and the moment, not on the seeds (left out of comparisons).
+WALL_CLOCK_COLUMNS = (WALL_S, FINISHED_AT)
+# per policy query of an evaluation trial
+QUERY = "query"
+T_S = "t_s"
+PROGRESS = "progress"
+PHASE = "phase"
+PHASE_INDEX = "phase_index"
+ERROR_DEG = "error_deg"
+QUERY_COLUMNS = (TRIAL_ID, QUERY, T_S, PROGRESS, PHASE, PHASE_INDEX, ERROR_DEG)
+# success-rate table of an experiment report
+TRIALS = "trials"
+SUCCESSES = "successes"
+SUCCESS_RATE = "success_rate"
+CI_LOW = "ci_low"
+CI_HIGH = "ci_high"

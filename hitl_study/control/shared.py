@@ -239,6 +239,12 @@ class SharedOrientationController(Controller):
             self._worker = None
 
     @property
+    def current_target(self) -> np.ndarray | None:
+        """The orientation (3x3, base frame) the law turned towards at the last step; None before
+        the source's first target. A new query gives a new array (the held one stays the same)."""
+        return self._last_target[0]
+
+    @property
     def inferences(self) -> int:
         """Asynchronous inferences finished since this controller was built (resets included):
         a live session's policy rate is their count over wall time."""

@@ -18,7 +18,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from hitl_study.config import line_of, check_parameters
+from hitl_study.config import check_parameters
+from hitl_study.config import placed as _at
 from hitl_study.errors import UserInputError
 from hitl_study.registry import TASKS, controller_config
 from hitl_study.settings import build_settings
@@ -31,14 +32,6 @@ from hitl_study.study.protocol import (
     read_protocol,
     session_form_refs,
 )
-
-
-def _at(exc: UserInputError, document: Any, path: Path, loc: tuple) -> UserInputError:
-    """``exc`` (raised without a place) placed in the protocol: ``loc`` plus the error's own key."""
-    if exc.key is not None:
-        loc = loc + (exc.key,)
-    line = line_of(document, loc)
-    return UserInputError(exc.message, path=path, line=line, key=".".join(str(p) for p in loc))
 
 
 def check_methods(document: Any, protocol: Protocol, path: Path,

@@ -10,7 +10,7 @@ worker processes; ``ray`` runs each as a Ray task, on a Ray instance this proces
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 from hitl_study.errors import UserInputError
@@ -30,7 +30,8 @@ def check_backend(backend: str, address: str | None) -> None:
 
 def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: str = "local",
               jobs: int = 1, address: str | None = None, description: str = "units",
-              show_progress: bool = True) -> list[Any]:
+              show_progress: bool = True,
+              on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """``[function(**u) for u in units]`` on ``backend``, with one progress bar.
 
     Parameters
@@ -47,6 +48,9 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
         A running Ray cluster (``ray start --head`` prints it); None starts one here.
     description : str
         The progress bar's label.
+    on_result : callable, optional
+        ``on_result(index, result)`` in this process as each unit finishes (in the order they
+        finish): a resumable caller commits each result before the next arrives.
 
     Returns
     -------
@@ -56,20 +60,27 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
     from rich.progress import track
 
     check_backend(backend, address)
+    report = on_result or (lambda index, result: None)
     if backend == "ray":
-        return _run_on_ray(function, units, jobs, address, description, show_progress)
+        return _run_on_ray(function, units, jobs, address, description, show_progress, report)
     if jobs <= 1:
-        return [function(**u) for u in track(units, description=description,
-                                               disable=not show_progress)]
+        results = []
+        for index, unit in enumerate(track(units, description=description,
+                                           disable=not show_progress)):
+            results.append(function(**unit))
+            report(index, results[-1])
+        return results
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(function, **u) for u in units]
-        for future in track(futures, description=description, disable=not show_progress):
-            future.result()
+        futures = {pool.submit(function, **u): i for i, u in enumerate(units)}
+        for future in track(as_completed(futures), total=len(futures), description=description,
+                            disable=not show_progress):
+            report(futures[future], future.result())
         return [f.result() for f in futures]
 
 
 def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
-                address: str | None, description: str, show_progress: bool) -> list[Any]:
+                address: str | None, description: str, show_progress: bool,
+                report: Callable[[int, Any], None]) -> list[Any]:
     """Each unit a Ray task (one CPU); results fetched as they finish, returned in order."""
     import ray
     from rich.progress import Progress
@@ -90,6 +101,7 @@ def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
                 done, pending = ray.wait(pending, num_returns=1)
                 for ref in done:
                     results[order[ref]] = ray.get(ref)
+                    report(order[ref], results[order[ref]])
                     progress.advance(bar)
         return results
     finally:

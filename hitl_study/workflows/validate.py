@@ -40,33 +40,69 @@ def run_simulated_trial(task: str, method: str, seed: int, timeout_s: float = 18
     ``practice_seed``, put back after a success or a reset; its events are not counted.
     """
     from hitl_study.operators.params import draw_participant, participant_seed
-    from hitl_study.operators.participant import SimulatedParticipant
-    from hitl_study.study.protocol import MethodSpec, TaskSpec
-    from hitl_study.workflows.sim_apparatus import SimApparatus
 
     pseed = participant_seed(0, f"V{seed:03d}")
     params_drawn = draw_participant(pseed)
-    source = SimulatedParticipant(params_drawn, seed=pseed, control_hz=control_hz)
-    apparatus = SimApparatus(source, control_hz=control_hz, practice_seed=practice_seed)
-    try:
-        apparatus.begin_block(MethodSpec(controller=method, params=params or {}),
-                              TaskSpec(task=task))
-        if familiarization_s > 0:
-            apparatus.familiarize(familiarization_s, lambda: False)
-        apparatus.start_trial(1, layout_seed)
-        row = _trial_loop(apparatus, int(round(timeout_s * control_hz)))
-    finally:
-        apparatus.close()
-    success, ticks = row.pop("success"), row.pop("ticks")
-    return {"task": task, "method": method, "seed": int(seed), "success": success,
-            "time_s": ticks / control_hz if success else timeout_s, **row,
+    row = participant_trial(task, method, params_drawn, pseed, timeout_s=timeout_s,
+                            control_hz=control_hz, layout_seed=layout_seed, params=params,
+                            familiarization_s=familiarization_s, practice_seed=practice_seed)
+    return {"task": task, "method": method, "seed": int(seed), **row,
             "familiarization_s": float(familiarization_s),
             "reaction_time_s": params_drawn.reaction_time_s, "skill": params_drawn.skill,
             "rotation_s_per_deg": params_drawn.rotation_s_per_deg}
 
 
-def _trial_loop(apparatus, max_ticks: int) -> dict:
+def participant_trial(task: str, method: str, participant, participant_seed: int, *,
+                      timeout_s: float = 180.0, control_hz: float = 30.0, layout_seed: int = 0,
+                      region: str = "id", task_params: dict | None = None,
+                      params: dict | None = None, familiarization_s: float = 60.0,
+                      practice_seed: int = 1, on_tick=None) -> dict:
+    """One trial of a drawn participant (``participant``, its ``participant_seed``) on ``task``.
+
+    Parameters
+    ----------
+    participant : ParticipantParams
+        A draw of :func:`~hitl_study.operators.params.draw_participant`.
+    region : {"id", "ood"}
+        Layout region of ``layout_seed`` (and of the practice layout).
+    task_params : dict, optional
+        The task's parameters (``{"objects": "tape_box"}``).
+    params : dict, optional
+        The controller's parameters (``{"checkpoint": "..."}``).
+    on_tick : callable, optional
+        ``on_tick(apparatus, report)`` after every counted tick (the experiment's diagnostics).
+
+    Returns
+    -------
+    dict
+        ``success``, ``time_s`` (``timeout_s`` when not successful), ``switches``,
+        ``resets_required``, ``resets_requested``, ``switch_time_s``, ``mental_rotation_s``,
+        ``corrections_s``.
+    """
+    from hitl_study.operators.participant import SimulatedParticipant
+    from hitl_study.study.protocol import MethodSpec, TaskSpec
+    from hitl_study.workflows.sim_apparatus import SimApparatus
+
+    source = SimulatedParticipant(participant, seed=participant_seed, control_hz=control_hz)
+    apparatus = SimApparatus(source, control_hz=control_hz, practice_seed=practice_seed,
+                             region=region)
+    try:
+        apparatus.begin_block(MethodSpec(controller=method, params=params or {}),
+                              TaskSpec(task=task, params=task_params or {}))
+        if familiarization_s > 0:
+            apparatus.familiarize(familiarization_s, lambda: False)
+        apparatus.start_trial(1, layout_seed)
+        row = _trial_loop(apparatus, int(round(timeout_s * control_hz)), on_tick)
+    finally:
+        apparatus.close()
+    success, ticks = row.pop("success"), row.pop("ticks")
+    return {"success": success, "time_s": ticks / control_hz if success else timeout_s, **row}
+
+
+def _trial_loop(apparatus, max_ticks: int, on_tick=None) -> dict:
     """Tick until success or ``max_ticks``; resets put the scene back and the clock runs on.
+
+    ``on_tick(apparatus, report)`` is called after each tick, before a reset puts the scene back.
 
     Returns ``success``, ``ticks``, ``switches``, ``resets_required``, ``resets_requested`` and
     the timing sums of :func:`_add_timing`.
@@ -78,6 +114,8 @@ def _trial_loop(apparatus, max_ticks: int) -> dict:
         report = apparatus.tick()
         switches = report.mode_switches
         _add_timing(timing, report.events)
+        if on_tick is not None:
+            on_tick(apparatus, report)
         if report.success:
             success = True
             break
