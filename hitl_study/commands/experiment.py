@@ -24,6 +24,8 @@ def run(
                              "a Ray instance started here)."),
     address: str = typer.Option(None, "--address", help="A running Ray cluster (with --backend "
                                 "ray; --out must be on a file system its nodes share)."),
+    tasks: str = typer.Option(None, "--tasks", help="Comma-separated tasks of the spec to run "
+                              "(names or keys; default: all)."),
     report: bool = typer.Option(True, "--report/--no-report", help="Write DIR/report when done."),
 ) -> None:
     """Record, train and evaluate every job of SPEC that is not done yet, then report."""
@@ -34,6 +36,8 @@ def run(
 
     check_backend(backend, address)
     loaded = load_experiment(spec)  # bad input fails here, before anything is written
+    if tasks:
+        loaded = loaded.only_tasks(tasks.split(","))
     check_output_dir(out)
     console = Console(stderr=True)
     summary = run_experiment(loaded, spec.read_text(encoding="utf-8"), out, backend=backend,

@@ -142,6 +142,26 @@ class ExperimentSpec(StrictModel):
             raise ValueError("methods: each method once")
         return self
 
+    def only_tasks(self, keys: list[str]) -> ExperimentSpec:
+        """This spec narrowed to the tasks whose key (or name) is in ``keys``; the
+        object-invariance block stays only when its task is one of them.
+
+        Raises
+        ------
+        UserInputError
+            A key that names none of the spec's tasks.
+        """
+        known = {t.key for t in self.tasks} | {t.task for t in self.tasks}
+        unknown = [k for k in keys if k not in known]
+        if unknown:
+            raise UserInputError(f"--tasks {','.join(unknown)}: expected tasks of the spec "
+                                 f"({', '.join(t.key for t in self.tasks)})")
+        tasks = [t for t in self.tasks if t.key in keys or t.task in keys]
+        block = self.object_invariance
+        if block is not None and block.task.key not in {t.key for t in tasks}:
+            block = None
+        return self.model_copy(update={"tasks": tasks, "object_invariance": block})
+
     def invariance_methods(self) -> tuple[str, ...]:
         block = self.object_invariance
         return () if block is None else (block.methods or self.methods)

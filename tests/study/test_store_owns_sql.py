@@ -12,6 +12,7 @@ STORE_MODULES = {
     "study/store.py",
     "study/store_file.py",
     "study/store_queries.py",
+    "experiments/store.py",  # the results of generalization experiments (docs/experiments.md)
 }
 
 SQL_CALLS = {"execute", "executemany", "executescript"}
@@ -50,4 +51,4 @@ def test_no_sql_outside_the_store_modules():
         name = path.relative_to(PACKAGE).as_posix()
         if name not in STORE_MODULES and (uses := _sql_uses(path.read_text(encoding="utf-8"))):
             offenders[name] = uses
-    assert offenders == {}, "SQL belongs in the store (hitl_study/study/store*.py): " + repr(offenders)
+    assert offenders == {}, "SQL belongs in a store (hitl_study/study/store*.py, hitl_study/experiments/store.py): " + repr(offenders)

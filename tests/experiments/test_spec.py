@@ -1,0 +1,89 @@
+"""Experiment specs: the shipped ones load, the job graph is nested, bad ones fail in one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hitl_study.errors import UserInputError
+from hitl_study.experiments.jobs import plan_jobs
+from hitl_study.experiments.spec import load_experiment
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = Path(__file__).with_name("tiny.yaml")
+
+
+def test_the_thesis_sweep_has_its_jobs():
+    spec = load_experiment(ROOT / "experiments" / "generalization.yaml")
+    plan = plan_jobs(spec)
+    # 4 tasks x 2 methods x 4 counts; the object-invariance policy (ball_mug, 10 demos) is one
+    # of the grid's, not trained twice
+    assert len(plan.policies) == 32
+    grid = 32 * 20
+    # 4 variants x 10 ID layouts per invariance method, less ball_mug's, which the grid has
+    invariance = len(spec.invariance_methods()) * 3 * 10
+    assert len(plan.trials) == grid + invariance
+    assert {key: n for key, (_, n) in plan.demos.items()} == {
+        "pour": 10, "scoop": 10, "recycle": 10, "pick_place-objects_ball_mug": 10}
+    variants = {t.variant for t in plan.trials if t.variant is not None}
+    assert variants == {"ball_mug", "apple_basket", "tape_box", "screwdriver_cylinder"}
+
+
+def test_the_quick_spec_is_one_task_two_methods_two_counts_three_plus_three_layouts():
+    plan = plan_jobs(load_experiment(ROOT / "experiments" / "quick.yaml"))
+    assert sorted(p.id for p in plan.policies) == [
+        "pour:hitl_d:n1", "pour:hitl_d:n3", "pour:hitl_hgd:n1", "pour:hitl_hgd:n3"]
+    assert len(plan.trials) == 4 * 6
+    assert sorted({(t.region, t.layout_seed) for t in plan.trials}) == [
+        (r, s) for r in ("id", "ood") for s in range(3)]
+
+
+def test_every_policy_meets_the_same_layouts():
+    plan = plan_jobs(load_experiment(TINY))
+    layouts = {}
+    for trial in plan.trials:
+        layouts.setdefault(trial.policy.id, set()).add((trial.region, trial.layout_seed))
+    assert len(set(map(frozenset, layouts.values()))) == 1
+
+
+BAD = [
+    # (replace this, with that, the error's line and its message)
+    ("methods: [hitl_d, hitl_hgd]", "methods: [hitl_d, cartesian]", 6,
+     "methods.1: 'cartesian' is not a trained-policy method (known: hitl_d, hitl_hgd)"),
+    ("  - task: pour", "  - task: pour\n    params: {spill_limits: 2}", 6,
+     "tasks.0.params.spill_limits: unknown parameter 'spill_limits' for task 'pour'"),
+    ("  - task: pour", "  - task: poor", 5, "tasks.0.task: unknown task 'poor'"),
+    ("  steps: 3", "  steps: 3\n  epochs: 3", 15, "training.epochs: unknown key"),
+    ("      n_points: 128", "      n_points: many", 17,
+     "training.overrides.hitl_d.n_points: "),
+    ("  ood: {trials: 1}", "  ood: {trials: 0}", 12,
+     "regions.ood.trials: Input should be greater than or equal to 1"),
+]
+
+
+@pytest.mark.parametrize("old, new, line, message", BAD, ids=[b[3].split(":")[0] for b in BAD])
+def test_a_bad_spec_names_its_file_line_and_key(tmp_path, old, new, line, message):
+    path = tmp_path / "bad.yaml"
+    assert old in TINY.read_text()
+    path.write_text(TINY.read_text().replace(old, new, 1))
+    with pytest.raises(UserInputError) as caught:
+        load_experiment(path)
+    text = caught.value.one_line()
+    assert text.startswith(f"{path}:{line}: {message}"), text
+
+
+def test_the_command_refuses_a_bad_spec_in_one_line_and_writes_nothing(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text(TINY.read_text().replace("frames: 8", "frames: 1"))
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "hitl_study", "experiment", "run", str(path),
+                           "--out", str(out)], cwd=ROOT, capture_output=True, text=True,
+                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        f"error: {path}:9: demonstrations.frames: Input should be greater than or equal to 2 "
+        "(got 1)"]
+    assert not out.exists()
