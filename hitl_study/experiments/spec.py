@@ -207,13 +207,19 @@ def _check_training(spec: ExperimentSpec, document: Any, path: Path) -> None:
     """Build every method's policy config once, so a bad preset or override fails here."""
     from hitl_study.experiments.training import policy_config
 
+    sizes = {}
     for method in dict.fromkeys((*spec.methods, *spec.invariance_methods())):
+        loc = ("training", "overrides", method) if method in spec.training.overrides \
+            else ("training",)
         try:
-            policy_config(spec.training, method)
+            sizes[method] = policy_config(spec.training, method).camera_size
         except UserInputError as exc:
-            loc = ("training", "overrides", method) if method in spec.training.overrides \
-                else ("training",)
             raise placed(exc, document, path, loc) from None
+        if sizes[method] != next(iter(sizes.values())):  # one recording serves every method
+            raise UserInputError(
+                f"camera_size {sizes[method]} of {method}: every method must see the "
+                f"demonstrations' camera, {next(iter(sizes.values()))}", path=path,
+                line=line_of(document, loc), key=_key(loc))
 
 
 def load_experiment(path: str | Path) -> ExperimentSpec:

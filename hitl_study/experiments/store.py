@@ -77,10 +77,17 @@ class ExperimentStore:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         # isolation_level=None: transactions are explicit (BEGIN IMMEDIATE ... COMMIT)
         self.db = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=FULL")  # a committed job survives a power cut too
-        if create:
-            self.db.executescript(_SCHEMA)
+        try:
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=FULL")  # a committed job survives a power cut too
+            if create:
+                self.db.executescript(_SCHEMA)
+            self.db.execute("SELECT count(*) FROM trials").fetchone()
+        except sqlite3.DatabaseError as exc:  # another file under the name, or a broken one
+            self.db.close()
+            raise UserInputError(f"not an experiment store ({exc}); expected the "
+                                 f"{STORE_FILE} of `hitl-study experiment run`",
+                                 path=self.path) from None
 
     def __enter__(self) -> ExperimentStore:
         return self

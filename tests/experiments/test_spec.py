@@ -87,3 +87,34 @@ def test_the_command_refuses_a_bad_spec_in_one_line_and_writes_nothing(tmp_path)
         f"error: {path}:9: demonstrations.frames: Input should be greater than or equal to 2 "
         "(got 1)"]
     assert not out.exists()
+
+
+def test_report_of_a_directory_without_a_run_is_one_line(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "hitl_study", "experiment", "report",
+                           str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        f"error: {tmp_path}: no results.sqlite: not an experiment directory (run "
+        "`hitl-study experiment run SPEC --out DIR` first)"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_foreign_file_under_the_store_name_is_refused(tmp_path):
+    from hitl_study.experiments.store import ExperimentStore
+
+    (tmp_path / "results.sqlite").write_text("not a database\n" * 100)
+    with pytest.raises(UserInputError, match="results.sqlite: not an experiment store"):
+        ExperimentStore(tmp_path)
+    assert (tmp_path / "results.sqlite").read_text() == "not a database\n" * 100
+
+
+def test_only_tasks_narrows_the_sweep_and_names_an_unknown_task():
+    spec = load_experiment(ROOT / "experiments" / "generalization.yaml")
+    pour = plan_jobs(spec.only_tasks(["pour"]))
+    assert len(pour.policies) == 8 and len(pour.trials) == 8 * 20
+    assert list(pour.demos) == ["pour"]
+    # the invariance block comes with its task
+    assert len(plan_jobs(spec.only_tasks(["pick_place"])).trials) == 8 * 20 + 30
+    with pytest.raises(UserInputError, match="--tasks stack: expected tasks of the spec"):
+        spec.only_tasks(["stack"])

@@ -55,3 +55,14 @@ def test_simulate_on_ray_writes_the_same_trials_as_local_processes(tmp_path):
             tables[backend] = trials_table(store).drop(columns=["started_at", "ended_at"])
     assert len(tables["local"]) == 4
     assert tables["ray"].equals(tables["local"])
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_each_result_is_handed_over_as_it_finishes(jobs):
+    # a resumable caller commits each unit's result before the run ends (docs/experiments.md)
+    units = [{"unit": i} for i in range(4)]
+    seen = {}
+    rows = run_units(dict, units, jobs=jobs, show_progress=False,
+                     on_result=lambda index, row: seen.setdefault(index, row))
+    assert rows == units
+    assert seen == dict(enumerate(units))
