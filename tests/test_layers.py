@@ -161,3 +161,15 @@ def test_controllers_touch_no_files() -> None:
     for path in sorted((PACKAGE / "control").glob("*.py")):
         assert "pathlib" not in imported_modules(path), path.name
         assert "hitl_study.policy.checkpoint" not in imported_modules(path), path.name
+
+
+def test_nothing_below_the_experiments_imports_them():
+    """``experiments/`` is workflow-level (docs/architecture.md): only the command line uses it."""
+    below = ("types", "registry", "errors", "config", "settings", "constants", "atomic", "sim",
+             "control", "devices", "operators", "policy", "perception", "surveys", "analysis",
+             "study", "workflows")
+    offenders = [f"{path.relative_to(PACKAGE.parent)} imports {name}"
+                 for layer in below for path in (sources(layer) if (PACKAGE / layer).is_dir()
+                                                 else [PACKAGE / f"{layer}.py"])
+                 for name in sorted(imported_modules(path)) if within(name, ("experiments",))]
+    assert offenders == []
