@@ -44,15 +44,17 @@ def error_by_phase(trials: pd.DataFrame, queries: pd.DataFrame) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        ``train_task``, ``method``, ``phase_index``, ``phase``, ``queries``, ``mean_error_deg``,
-        ``median_error_deg``.
+        ``train_task``, ``method``, ``phase`` (``name:object``), ``phase_index`` (the mean order
+        in which the evaluator reached the phase; the rows are sorted by it), ``queries``,
+        ``mean_error_deg``, ``median_error_deg``.
     """
     located = _located(trials, queries)
     located = located[located[C.PHASE_INDEX] >= 0]
-    rows = [{**dict(zip([*_KEYS, C.PHASE_INDEX], key)), C.PHASE: g[C.PHASE].iloc[0], **_errors(g)}
-            for key, g in located.groupby([*_KEYS, C.PHASE_INDEX], sort=True)]
-    return pd.DataFrame(rows, columns=[*_KEYS, C.PHASE_INDEX, C.PHASE, C.QUERIES, MEAN_ERROR_DEG,
-                                       MEDIAN_ERROR_DEG])
+    rows = [{**dict(zip([*_KEYS, C.PHASE], key)), C.PHASE_INDEX: float(g[C.PHASE_INDEX].mean()),
+             **_errors(g)} for key, g in located.groupby([*_KEYS, C.PHASE], sort=True)]
+    table = pd.DataFrame(rows, columns=[*_KEYS, C.PHASE, C.PHASE_INDEX, C.QUERIES, MEAN_ERROR_DEG,
+                                        MEDIAN_ERROR_DEG])
+    return table.sort_values([*_KEYS, C.PHASE_INDEX], kind="stable", ignore_index=True)
 
 
 def error_by_progress(trials: pd.DataFrame, queries: pd.DataFrame,
@@ -97,8 +99,8 @@ def phase_structure(trials: pd.DataFrame, queries: pd.DataFrame) -> pd.DataFrame
         err = g[C.ERROR_DEG].astype(float)
         total = float(((err - err.mean()) ** 2).sum())
         between = float(sum(len(p) * (p.mean() - err.mean()) ** 2
-                            for _, p in err.groupby(g[C.PHASE_INDEX])))
-        phases = int(g[C.PHASE_INDEX].nunique())
+                            for _, p in err.groupby(g[C.PHASE])))
+        phases = int(g[C.PHASE].nunique())
         eta = between / total if total > 0 and phases > 1 else float("nan")
         rows.append({**dict(zip(_KEYS, key)), PHASES: phases, **_errors(g), PHASE_ETA_SQUARED: eta})
     return pd.DataFrame(rows, columns=[*_KEYS, C.QUERIES, PHASES, MEAN_ERROR_DEG, MEDIAN_ERROR_DEG,

@@ -28,8 +28,8 @@ class OrientationProbe:
     error is the geodesic angle between the predicted orientation and the phase's target
     orientation nearest to it (a symmetric grasp: any of the equally good targets,
     :meth:`~hitl_study.types.Phase.nearest_target_quaternion`); NaN where the phase accepts any
-    orientation. The phase is the evaluator's own (``current_phase``), and its index the phase's
-    place in the task's plan.
+    orientation. The phase is the evaluator's own (``current_phase``, named ``name:object``), and
+    its index the order in which the evaluator reached it in this trial (0 first; -1: none).
 
     Attributes
     ----------
@@ -46,6 +46,7 @@ class OrientationProbe:
         self.queries: list[dict] = []
         self.reasons: list[str] = []
         self._last = None
+        self._order: dict[str, int] = {}
 
     def __call__(self, apparatus, report) -> None:  # noqa: ANN001 - SimApparatus, Tick
         self.ticks += 1
@@ -56,12 +57,13 @@ class OrientationProbe:
             return
         self._last = target
         phase = apparatus.source.current_phase()
-        plan = apparatus.scene.plan()
-        index = next((i for i, p in enumerate(plan) if phase is not None
-                      and (p.name, p.object) == (phase.name, phase.object)), -1)
+        label = None if phase is None else f"{phase.name}:{phase.object}"
+        # a task's plan drops the phases already done, so a phase's place in it changes: number
+        # the phases in the order the evaluator reached them instead
+        index = -1 if label is None else self._order.setdefault(label, len(self._order))
         self.queries.append({C.QUERY: len(self.queries), C.T_S: self.ticks / self.control_hz,
-                             C.PHASE: None if phase is None else f"{phase.name}:{phase.object}",
-                             C.PHASE_INDEX: index, C.ERROR_DEG: plan_error_deg(target, phase)})
+                             C.PHASE: label, C.PHASE_INDEX: index,
+                             C.ERROR_DEG: plan_error_deg(target, phase)})
 
 
 def plan_error_deg(target: np.ndarray, phase) -> float:  # noqa: ANN001 - Phase or None

@@ -77,12 +77,13 @@ def orientation_figure(by_phase: pd.DataFrame, methods: list[str], out: Path) ->
     fig, axes = style.new_figure(FIGURES, 0.4 * len(tasks), nrows=len(tasks))
     for ax, task in zip(axes[:, 0], tasks):
         sel = by_phase[by_phase[C.TRAIN_TASK] == task]
+        # the phases in the order they are reached (their mean order over the methods)
+        order = sel.groupby(C.PHASE)[C.PHASE_INDEX].mean().sort_values().index.tolist()
         for method in [m for m in methods if m in set(sel[C.METHOD])]:
             line = sel[sel[C.METHOD] == method]
-            ax.plot(line[C.PHASE_INDEX], line[MEAN_ERROR_DEG], marker="o",
+            ax.plot([order.index(p) for p in line[C.PHASE]], line[MEAN_ERROR_DEG], marker="o",
                     color=style.color(FIGURES, methods.index(method)), label=method)
-        labels = sel.drop_duplicates(C.PHASE_INDEX).sort_values(C.PHASE_INDEX)
-        ax.set_xticks(labels[C.PHASE_INDEX], labels[C.PHASE], rotation=30, ha="right")
+        ax.set_xticks(range(len(order)), order, rotation=30, ha="right")
         ax.set_ylabel("error to plan (deg)")
         ax.set_title(task)
         if len(sel):

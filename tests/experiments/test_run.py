@@ -91,6 +91,9 @@ def test_a_tiny_spec_writes_every_output_and_the_table_has_its_shape(reference):
     assert queries.groupby(C.TRIAL_ID).size().to_dict() == dict(zip(trials[C.TRIAL_ID],
                                                                     trials[C.QUERIES]))
     assert (trials[C.ORIENT_MAX_DEG] >= trials[C.ORIENT_MEAN_DEG]).all()
+    # phases are numbered in the order the evaluator reaches them: the first is 0
+    assert (queries.groupby(C.TRIAL_ID)[C.PHASE_INDEX].min() == 0).all()
+    assert queries[C.ERROR_DEG].dropna().between(0.0, 180.0).all()
     html = (report / "report.html").read_text()
     assert "data:image/png;base64," in html and "Success rate" in html
 
