@@ -230,12 +230,6 @@ def replace_dir_atomically(target: str | Path, *,
         raise
 
 
-def write_json_atomic(path: Path, document: Any) -> None:
-    """Write JSON to a temporary file beside ``path``, fsync it, then rename it over ``path``
-    (a killed writer leaves the previous file or none)."""
-    write_bytes_atomic(path, (json.dumps(document, indent=2) + "\n").encode("utf-8"))
-
-
 def write_bytes_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` to a temporary file beside ``path``, fsync it, then rename it over ``path``
     (a killed writer leaves the previous file or none)."""
@@ -246,8 +240,19 @@ def write_bytes_atomic(path: Path, data: bytes) -> None:
             handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600; a plain file's mode instead
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write UTF-8 ``text`` as :func:`write_bytes_atomic` does."""
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_json_atomic(path: Path, document: Any) -> None:
+    """Write JSON (indented, a final newline) as :func:`write_text_atomic` does."""
+    write_text_atomic(path, json.dumps(document, indent=2) + "\n")

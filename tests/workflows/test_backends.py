@@ -30,3 +30,14 @@ def test_a_bad_backend_is_refused_before_anything_runs():
         check_backend("dask", None)
     with pytest.raises(UserInputError, match="add --backend ray"):
         check_backend("local", "10.0.0.1:6379")
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_each_result_is_handed_over_as_it_finishes(jobs):
+    # a resumable caller commits each unit's result before the run ends (docs/experiments.md)
+    units = [{"unit": i} for i in range(4)]
+    seen = {}
+    rows = run_units(dict, units, jobs=jobs, show_progress=False,
+                     on_result=lambda index, row: seen.setdefault(index, row))
+    assert rows == units
+    assert seen == dict(enumerate(units))
