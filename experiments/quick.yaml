@@ -1,5 +1,5 @@
 # A small sweep for trying the harness and for the docs (docs/experiments.md): one task, both
-# methods, 1 and 3 demonstrations, 3 ID + 3 OOD layouts; about 10 minutes on 2 cores with --jobs 2.
+# methods, 1 and 3 demonstrations, 3 ID + 3 OOD layouts; 11 min on 2 idle cores with --jobs 2.
 #   hitl-study experiment run experiments/quick.yaml --out runs/quick --jobs 2
 experiment: quick
 tasks:
