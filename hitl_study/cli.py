@@ -18,7 +18,7 @@ import typer
 from typer.core import TyperGroup
 
 from hitl_study import __version__
-from hitl_study.errors import UserInputError
+from hitl_study.errors import UserInputError, WorkerError
 from hitl_study.extras import missing_extra
 
 try:  # the pinned typer bundles its own click; its exceptions are not click's
@@ -181,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     except UserInputError as exc:
         typer.echo(f"error: {exc.one_line()}", err=True)
         return 2
+    except WorkerError as exc:  # not bad input; the tracebacks are in the file it names
+        typer.echo(f"error: {exc}", err=True)
+        return 1
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         return 130

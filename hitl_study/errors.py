@@ -1,7 +1,8 @@
 """Errors about user input (YAML files, CLI arguments, answers, data files).
 
 Every such error is a :class:`UserInputError`: the CLI prints its one-line message and exits with
-status 2, without a traceback. Code below the CLI raises it; it never calls ``sys.exit``.
+status 2, without a traceback. Code below the CLI raises it; it never calls ``sys.exit``. A
+:class:`WorkerError` (units of work that raised on their workers) is one line too, exit status 1.
 """
 
 from __future__ import annotations
@@ -86,3 +87,11 @@ class UserInputError(Exception):
         if len(text) > _MESSAGE_LIMIT:  # keep the end too: it says what was expected
             text = f"{text[:_MESSAGE_LIMIT // 2]} ... {text[-_MESSAGE_LIMIT // 2:]}"
         return f"{prefix}: {text}" if prefix else text
+
+
+class WorkerError(Exception):
+    """Units of work that raised on their workers, after the others finished and were kept.
+
+    Not bad input: the CLI prints its one line and exits with status 1
+    (:mod:`hitl_study.workflows.failures`).
+    """

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import socket
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any
 
 from hitl_study.errors import UserInputError
+from hitl_study.workflows.failures import UnitFailures, future_results, ray_results, unit_label
 
 BACKENDS = ("local", "ray")
 
@@ -120,13 +121,21 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
     -------
     list
         The results, in the order of ``units``.
+
+    Raises
+    ------
+    WorkerError, UserInputError
+        With local processes or Ray, units that raised, once all the others have finished (and
+        been handed to ``on_result``): :mod:`hitl_study.workflows.failures`.
     """
     from rich.progress import track
 
     check_backend(backend, address)
     report = on_result or (lambda index, result: None)
+    kept = "finished and were kept" if on_result else "finished"
     if backend == "ray":
-        return _run_on_ray(function, units, jobs, address, description, show_progress, report)
+        return _run_on_ray(function, units, jobs, address, description, show_progress, report,
+                           kept)
     if jobs <= 1:
         results = []
         for index, unit in enumerate(track(units, description=description,
@@ -134,36 +143,42 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
             results.append(function(**unit))
             report(index, results[-1])
         return results
+    failures = UnitFailures("units")
+    results: list[Any] = [None] * len(units)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(function, **u): i for i, u in enumerate(units)}
-        for future in track(as_completed(futures), total=len(futures), description=description,
-                            disable=not show_progress):
-            report(futures[future], future.result())
-        return [f.result() for f in futures]
+        labels = {f: unit_label(units[i]) for f, i in futures.items()}
+        finished = future_results(labels, failures)
+        for future, result in track(finished, total=len(futures), description=description,
+                                    disable=not show_progress):
+            results[futures[future]] = result
+            report(futures[future], result)
+    failures.raise_if_any(len(units), kept)
+    return results
 
 
 def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
                 address: str | None, description: str, show_progress: bool,
-                report: Callable[[int, Any], None]) -> list[Any]:
+                report: Callable[[int, Any], None], kept: str) -> list[Any]:
     """Each unit a Ray task (one CPU); results fetched as they finish, returned in order."""
     import ray
     from rich.progress import Progress
 
+    failures = UnitFailures("units")
     with ray_instance(jobs, address):
         remote = ray.remote(num_cpus=1)(function)
         refs = [remote.remote(**u) for u in units]
         order = {ref: i for i, ref in enumerate(refs)}
         results: list[Any] = [None] * len(refs)
-        pending = list(refs)
         with Progress(disable=not show_progress) as progress:
             bar = progress.add_task(description, total=len(refs))
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                for ref in done:
-                    results[order[ref]] = ray.get(ref)
-                    report(order[ref], results[order[ref]])
-                    progress.advance(bar)
-        return results
+            labels = {ref: unit_label(units[i]) for ref, i in order.items()}
+            for ref, result in ray_results(labels, failures):
+                results[order[ref]] = result
+                report(order[ref], result)
+                progress.advance(bar)
+    failures.raise_if_any(len(units), kept)
+    return results
 
 
 __all__ = ["BACKENDS", "check_backend", "ray_instance", "run_units"]

@@ -28,6 +28,7 @@ from typing import Any
 from hitl_study.errors import UserInputError
 from hitl_study.types import SessionStatus
 from hitl_study.workflows.backends import ray_instance
+from hitl_study.workflows.failures import UnitFailures, ray_results
 from hitl_study.workflows.simulation import SimulatedSession, drain_steps, run_simulated_session
 
 #: Where a worker keeps the checkpoints it was shipped, as ``<sha256><suffix>``: shipped once per
@@ -77,13 +78,12 @@ def simulate_on_ray(protocol_path: str | Path, data_dir: str | Path, ids: list[s
         remote = ray.remote(num_cpus=1)(run_claimed_session)
         refs = {remote.remote(files, loaded.path.name, shipped, records, seed, steps): pid
                 for pid, records in claims.items()}
-        pending = list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=len(pending), timeout=0.2)
-            for ref in done:
-                results[refs[ref]] = _commit(store, *ray.get(ref))
-            drain_steps(steps, show)
+        failures = UnitFailures("sessions")
+        for ref, returned in ray_results(refs, failures, lambda: drain_steps(steps, show)):
+            results[refs[ref]] = _commit(store, *returned)
         drain_steps(steps, show)
+    # a failed session stays claimed and empty, so the same command runs it again
+    failures.raise_if_any(len(refs), "were committed")
     return results
 
 

@@ -262,20 +262,17 @@ def _simulate_in_pool(protocol_path: str, data_dir: str, ids: list[str], seed: i
     """The sessions in ``jobs`` worker processes, their steps shown as they come."""
     from multiprocessing import Manager
 
-    results = {}
+    from hitl_study.workflows.failures import UnitFailures, future_results
+
+    results, failures = {}, UnitFailures("sessions")
     with Manager() as manager, ProcessPoolExecutor(max_workers=jobs) as pool:
         steps = manager.Queue()
         futures = {pool.submit(simulate_participant, protocol_path, data_dir, pid, seed,
                                steps): pid for pid in ids}
-        pending = set(futures)
-        while pending:
-            done = {f for f in pending if f.done()}
-            for future in done:
-                results[futures[future]] = future.result()
-            pending -= done
-            drain_steps(steps, show)
-            time.sleep(0.2)
+        for future, session in future_results(futures, failures, lambda: drain_steps(steps, show)):
+            results[futures[future]] = session
         drain_steps(steps, show)
+    failures.raise_if_any(len(ids), "were kept")
     return results
 
 
