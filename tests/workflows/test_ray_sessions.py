@@ -208,6 +208,76 @@ def test_simulate_joins_a_running_cluster_by_its_address(protocol, tmp_path):
     assert _export_trials(tmp_path / "ray").equals(local)
 
 
+def _ray_start(args: list[str], log: Path, env: dict, cwd: Path) -> subprocess.Popen:
+    """`ray start ... --block` in its own process group, once it says it started."""
+    with open(log, "w") as out:
+        node = subprocess.Popen([str(Path(sys.executable).with_name("ray")), "start", *args,
+                                 "--disable-usage-stats", "--block"], stdout=out,
+                                stderr=subprocess.STDOUT, env=env, cwd=cwd, start_new_session=True)
+    deadline = time.monotonic() + 90
+    while "Ray runtime started" not in log.read_text() and time.monotonic() < deadline:
+        assert node.poll() is None, log.read_text()[-2000:]
+        time.sleep(0.5)
+    return node
+
+
+def test_a_cluster_of_two_nodes_runs_a_policy_session_from_checkpoints_it_was_shipped(
+        tmp_path, monkeypatch):
+    """A head with no CPUs and a second node (its own raylet and object store, started in a
+    folder with no policies/): every task runs on the second node, and its HITL-D checkpoint
+    crosses from the driver's object store to the node's."""
+    pytest.importorskip("ray")
+    from hitl_study.policy.checkpoint import save_checkpoint
+    from hitl_study.policy.modeling import DiffusionPolicy
+    from hitl_study.policy.presets import make_config
+    from hitl_study.study.provenance import file_sha256
+    from hitl_study.workflows.ray_sessions import CHECKPOINT_CACHE
+    from tests.workflows.test_validate_checkpoints import TINY
+
+    driver, node_dir = tmp_path / "driver", tmp_path / "node"
+    node_dir.mkdir()
+    config = make_config("hitl_d", "fast", **TINY)  # untrained: it runs, it need not solve
+    policy = save_checkpoint(driver / "policies" / "hitl_d_screwdriver.pt",
+                             {"config": config.to_dict(), "model": DiffusionPolicy(config).state_dict()})
+    copy = CHECKPOINT_CACHE / f"{file_sha256(policy)}.pt"
+    copy.unlink(missing_ok=True)
+    protocol = driver / "protocol.yaml"
+    protocol.write_text(PROTOCOL_TEXT.replace("{controller: point_and_go}", "{controller: hitl_d}"))
+    port = _free_port()
+    ray_dir = tempfile.mkdtemp(prefix="hr", dir="/tmp")  # short: socket paths <= 107 characters
+    env = {**os.environ, "RAY_AUTH_MODE": "token", "PYTHONPATH": str(ROOT)}
+    nodes = []
+    try:
+        nodes.append(_ray_start(["--head", "--port", str(port), "--num-cpus", "0", "--temp-dir",
+                                 ray_dir, "--include-dashboard", "false"], tmp_path / "head.log",
+                                env, node_dir))
+        nodes.append(_ray_start(["--address", f"127.0.0.1:{port}", "--num-cpus", "2"],
+                                tmp_path / "node.log", env, node_dir))
+        done = subprocess.run([*CLI, "simulate", str(protocol), "--participants", "2", "--data",
+                               str(tmp_path / "ray"), "--seed", "4", "--backend", "ray",
+                               "--address", f"127.0.0.1:{port}"], cwd=driver, env=env,
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        status = subprocess.run([str(Path(sys.executable).with_name("ray")), "status",
+                                 "--address", f"127.0.0.1:{port}"], env=env, capture_output=True,
+                                text=True, timeout=60).stdout
+        active = status.split("Active:")[1].split("Pending:")[0]
+        assert active.count("node_") == 2 and "0.0/2.0 CPU" in status  # CPUs only on node two
+    finally:
+        for node in reversed(nodes):
+            os.killpg(node.pid, signal.SIGKILL)
+            node.wait()
+        shutil.rmtree(ray_dir, ignore_errors=True)
+    assert copy.read_bytes() == policy.read_bytes()  # fetched by SHA-256 from the driver
+    copy.unlink()
+    monkeypatch.chdir(driver)  # the local run finds policies/ where the driver did
+    sessions = simulate_study(protocol, tmp_path / "local", 2, seed=4, jobs=1, show_progress=False)
+    assert {s.status for s in sessions} == {"completed"}
+    local = _export_trials(tmp_path / "local")
+    assert sorted(set(local["method"])) == ["cartesian", "hitl_d"] and len(local) == 4
+    assert _export_trials(tmp_path / "ray").equals(local)
+
+
 def _completed_sessions(data: Path) -> int:
     if not (data / "study.sqlite").exists():
         return 0
