@@ -59,11 +59,44 @@ PUBLISHED_FIGURES = {
 }
 
 
+#: Bootstrap resamples behind the CV's interval, and their seed (the same rows, the same report).
+CV_RESAMPLES, CV_SEED = 2000, 0
+
+
 def _cv(values: list[float]) -> float:
     values = np.asarray(values, dtype=float)
     if values.size < 2 or values.mean() <= 0:
         return float("nan")
     return float(values.std(ddof=1) / values.mean())
+
+
+def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]:
+    """Bootstrap interval of the CV of ``values``: bias-corrected and accelerated (BCa, Efron
+    1987, J. Am. Stat. Assoc. 82), which the sample CV's downward bias needs.
+
+    ``scipy.stats.bootstrap`` with :data:`CV_RESAMPLES` resamples from a generator seeded with
+    :data:`CV_SEED`. Twenty participants pin a CV of 0.2 down to about +-0.03: the report shows
+    how far.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        NaN for fewer than three values; ``(cv, cv)`` when every value is the same.
+    """
+    from scipy.stats import bootstrap
+
+    values = np.asarray(values, dtype=float)
+    if values.size < 3 or values.mean() <= 0:
+        return float("nan"), float("nan")
+    if np.ptp(values) == 0:
+        return 0.0, 0.0
+
+    def cv(sample, axis=-1):
+        return np.std(sample, ddof=1, axis=axis) / np.mean(sample, axis=axis)
+
+    result = bootstrap((values,), cv, confidence_level=level, n_resamples=CV_RESAMPLES,
+                       method="BCa", rng=np.random.default_rng(CV_SEED))
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
 def task_method_stats(rows: list[dict]) -> list[dict]:
@@ -74,18 +107,26 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
     The switching share is the summed time from stopping to switch until moving again (the
     switch cost, the press, a reaction time, and any mental rotation before the first push in the
     new mode) over the summed trial time, as Herlant et al. measure it as a share of execution
-    time. The CV is over the successful trials' times (one per participant).
+    time. The CV is over the successful trials' times (one per participant), with its 95 %
+    BCa bootstrap interval (:func:`cv_interval`); the success rate has its 95 % Wilson
+    score interval (:func:`hitl_study.analysis.power.wilson_interval`).
     """
+    from hitl_study.analysis.power import wilson_interval
+
     out = []
     for task, method in sorted({(r["task"], r["method"]) for r in rows}):
         sel = [r for r in rows if r["task"] == task and r["method"] == method]
         total = sum(r["time_s"] for r in sel)
         done = [r["time_s"] for r in sel if r["success"]]
+        success_low, success_high = wilson_interval(len(done), len(sel))
+        cv_low, cv_high = cv_interval(done)
         out.append({
             "task": task, "method": method, "n": len(sel),
             "success_rate": float(np.mean([r["success"] for r in sel])),
+            "success_rate_ci_low": success_low, "success_rate_ci_high": success_high,
             "mean_time_s": float(np.mean([r["time_s"] for r in sel])),
-            "cv_time": _cv(done), "n_successful": len(done),
+            "cv_time": _cv(done), "cv_time_ci_low": cv_low, "cv_time_ci_high": cv_high,
+            "n_successful": len(done),
             "switches_per_min": float(np.mean([r["switches"] / (r["time_s"] / 60.0) for r in sel])),
             "switch_share": float(sum(r.get("switch_time_s", 0.0) for r in sel) / total),
             "mental_rotation_share": float(sum(r.get("mental_rotation_s", 0.0) for r in sel)
@@ -121,6 +162,17 @@ def _fmt(value, pattern: str = "{:.2f}") -> str:
     return pattern.format(value)
 
 
+def _interval(stats: dict, metric: str, pattern: str) -> str:
+    """``value (low-high)`` of a statistic and its interval columns."""
+    value = stats[metric]
+    if f"{metric}_ci_low" not in stats:
+        return _fmt(value, pattern)
+    low, high = stats[f"{metric}_ci_low"], stats[f"{metric}_ci_high"]
+    if not np.isfinite(low):
+        return _fmt(value, pattern)
+    return f"{_fmt(value, pattern)} ({_fmt(low, pattern)}-{_fmt(high, pattern)})"
+
+
 def _band(ref: dict, pattern: str) -> str:
     lo, hi = ref["band"]
     if hi is None:
@@ -136,11 +188,12 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
              f"sources is the study this toolkit reproduces. Familiarization before each trial: "
              f"{practice}.", "",
              "## Per task and method", "",
-             "| task | method | n | success | mean time, s | CV of time | switches / min | "
+             "| task | method | n | success (95 % CI) | mean time, s | CV of time (95 % CI) | "
+             "switches / min | "
              "switching share | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
     for s in stats:
-        lines.append(f"| {s['task']} | {s['method']} | {s['n']} | {s['success_rate']:.0%} | "
-                     f"{s['mean_time_s']:.1f} | {_fmt(s['cv_time'])} | "
+        lines.append(f"| {s['task']} | {s['method']} | {s['n']} | {_interval(s, 'success_rate', '{:.0%}')} | "
+                     f"{s['mean_time_s']:.1f} | {_interval(s, 'cv_time', '{:.2f}')} | "
                      f"{s['switches_per_min']:.1f} | {s['switch_share']:.1%} | "
                      f"{s['mental_rotation_share']:.1%} |")
     lines += ["", "## Beside the human figures", "",
@@ -157,8 +210,8 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
 
 def _compared(stats: list[dict], people: dict, rotation: dict) -> list[tuple[str, str]]:
     def per(metric: str, pattern: str) -> str:
-        return "; ".join(f"{s['method']} {s['task']} {pattern.format(s[metric])}" for s in stats
-                         if np.isfinite(s[metric]))
+        return "; ".join(f"{s['method']} {s['task']} {_interval(s, metric, pattern)}"
+                         for s in stats if np.isfinite(s[metric]))
 
     react, corr = _summary(people["reaction_time_s"]), _summary(people["correction_time_s"])
     return [

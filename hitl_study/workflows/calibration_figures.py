@@ -13,16 +13,24 @@ def _bars(ax, stats: list[dict], metric: str, percent: bool) -> list[dict]:
     tasks = sorted({s["task"] for s in stats})
     methods = sorted({s["method"] for s in stats})
     width = 0.8 / max(len(methods), 1)
+    scale = 100 if percent else 1
+    bounds = (f"{metric}_ci_low", f"{metric}_ci_high")  # drawn as error bars where present
     records = []
     for i, method in enumerate(methods):
-        values = []
+        values, errors = [], []
         for task in tasks:
-            match = [s[metric] for s in stats if s["task"] == task and s["method"] == method]
-            value = float(match[0]) if match else float("nan")
-            values.append(100 * value if percent else value)
-            records.append({"task": task, "method": method, metric: value})
+            match = [s for s in stats if s["task"] == task and s["method"] == method]
+            record = {"task": task, "method": method,
+                      **{k: float(match[0][k]) if match else float("nan")
+                         for k in (metric, *bounds) if not match or k in match[0]}}
+            records.append(record)
+            value = record[metric]
+            values.append(scale * value)
+            errors.append([scale * (value - record.get(bounds[0], value)),
+                           scale * (record.get(bounds[1], value) - value)])
+        yerr = np.nan_to_num(np.array(errors).T) if any(b in records[-1] for b in bounds) else None
         ax.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width, values, width,
-               label=method)
+               yerr=yerr, capsize=2, label=method)
     ax.set_xticks(np.arange(len(tasks)), tasks)
     ax.legend(fontsize=8)
     return records

@@ -2,9 +2,15 @@
 
 import json
 
+import numpy as np
 import pytest
 
-from hitl_study.workflows.calibration import PUBLISHED_FIGURES, task_method_stats, write_report
+from hitl_study.workflows.calibration import (
+    PUBLISHED_FIGURES,
+    cv_interval,
+    task_method_stats,
+    write_report,
+)
 
 
 def _rows():
@@ -41,3 +47,45 @@ def test_the_report_holds_every_figure_its_data_and_sources(tmp_path):
     assert data["correction_time_s"]["median"] == pytest.approx(0.3)
     assert set(data["references"]) == set(PUBLISHED_FIGURES)
     assert "screwdriver" in (tmp_path / "switch_share.csv").read_text()
+
+
+def _people(times: list[float], successes: int) -> list[dict]:
+    common = _rows()[0]
+    return [{**common, "seed": i, "time_s": t, "success": i < successes}
+            for i, t in enumerate(times)]
+
+
+def test_the_success_rate_has_its_wilson_interval():
+    (stats,) = task_method_stats(_people([60.0 + i for i in range(20)], successes=18))
+    # R: prop.test(18, 20, correct = FALSE)$conf.int -> 0.6989663 0.9721335
+    assert stats["success_rate"] == 0.9
+    assert stats["success_rate_ci_low"] == pytest.approx(0.6989663, abs=1e-6)
+    assert stats["success_rate_ci_high"] == pytest.approx(0.9721335, abs=1e-6)
+
+
+def test_the_cv_interval_brackets_it_and_narrows_with_more_participants():
+    rng = np.random.default_rng(3)
+    widths = {}
+    for n in (20, 320):  # times of CV 0.2 about 60 s; 16 times the participants
+        runs = []
+        for _ in range(3):
+            times = list(60.0 * (1.0 + 0.2 * rng.standard_normal(n)))
+            low, high = cv_interval(times)
+            assert low < np.std(times, ddof=1) / np.mean(times) < high
+            runs.append(high - low)
+        widths[n] = np.mean(runs)
+    assert low < 0.2 < high  # 320 participants: the population's CV
+    assert widths[320] / widths[20] < 0.5  # about 1 / sqrt(16)
+    assert cv_interval([50.0, 50.0, 50.0]) == (0.0, 0.0)
+    assert all(np.isnan(cv_interval([50.0, 60.0])))
+
+
+def test_the_report_shows_each_interval(tmp_path):
+    rows = _people([40.0, 50.0, 55.0, 60.0, 70.0, 80.0, 90.0, 100.0, 45.0, 65.0], successes=10)
+    write_report(rows, tmp_path)
+    (stats,) = task_method_stats(rows)
+    report = (tmp_path / "report.md").read_text()
+    cv = f"{stats['cv_time']:.2f} ({stats['cv_time_ci_low']:.2f}-{stats['cv_time_ci_high']:.2f})"
+    assert f"| 100% (72%-100%) | 65.5 | {cv} |" in report  # Wilson for 10 of 10: 0.722-1
+    figure = (tmp_path / "cv_time.csv").read_text().splitlines()
+    assert figure[0] == "task,method,cv_time,cv_time_ci_low,cv_time_ci_high"
