@@ -132,7 +132,7 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
 
     check_backend(backend, address)
     report = on_result or (lambda index, result: None)
-    kept = "finished and were kept" if on_result else "finished"
+    kept = "kept" if on_result else None
     if backend == "ray":
         return _run_on_ray(function, units, jobs, address, description, show_progress, report,
                            kept)

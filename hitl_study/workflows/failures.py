@@ -42,15 +42,15 @@ class UnitFailures:
         self.failed.append((label, getattr(error, "cause", None) or error))
         self._tracebacks.append(f"{label}\n{''.join(traceback.format_exception(error))}")
 
-    def raise_if_any(self, total: int, kept: str) -> None:
+    def raise_if_any(self, total: int, kept: str | None = None) -> None:
         """Raise one error for the failed units, if any.
 
         Parameters
         ----------
         total : int
             How many units ran.
-        kept : str
-            What became of the others (``were committed``).
+        kept : str, optional
+            What became of the others once finished (``committed``); None: nothing.
 
         Raises
         ------
@@ -62,16 +62,18 @@ class UnitFailures:
         if not self.failed:
             return
         label, first = self.failed[0]
-        log = self._write_tracebacks()
-        count = len(self.failed)
-        others = total - count
-        text = (f"{count} of {total} {self.what} failed on {'its worker' if count == 1 else 'their workers'}"
-                f" (first: {label}: {_describe(first)}); the {others} other{'s' if others != 1 else ''}"
-                f" {kept}; tracebacks in {log}; run the same command again to rerun "
-                f"{'it' if count == 1 else 'them'}")
-        if isinstance(first, UserInputError):
-            raise UserInputError(text, path=first.path, line=first.line, key=first.key) from None
-        raise WorkerError(text) from None
+        count, others = len(self.failed), total - len(self.failed)
+        where = "its worker" if count == 1 else "their workers"
+        after = "" if kept is None else f" and {'was' if others == 1 else 'were'} {kept}"
+        rest = (f"the {others} other{'s' if others != 1 else ''} finished{after}; run the same "
+                f"command again to rerun {'it' if count == 1 else 'them'}")
+        if isinstance(first, UserInputError):  # bad input: its own line, the file and key first
+            raise UserInputError(f"{shorten(first.message, 120)} ({label}; {count} of {total} "
+                                 f"{self.what} failed on {where}; {rest})", path=first.path,
+                                 line=first.line, key=first.key) from None
+        raise WorkerError(f"{count} of {total} {self.what} failed on {where} (first: {label}: "
+                          f"{_describe(first)}); {rest}; tracebacks in "
+                          f"{self._write_tracebacks()}") from None
 
     def _write_tracebacks(self) -> Path:
         """Every failure's traceback (the worker's own, where it came back) in one new file."""
@@ -86,9 +88,8 @@ class UnitFailures:
 
 
 def _describe(error: BaseException) -> str:
-    """``Type: message`` on one line (a UserInputError's own one line)."""
-    text = error.one_line() if isinstance(error, UserInputError) else str(error)
-    return shorten(f"{type(error).__name__}: {' '.join(text.split())}", 160)
+    """``Type: message`` on one line."""
+    return shorten(f"{type(error).__name__}: {' '.join(str(error).split())}", 160)
 
 
 def unit_label(unit: dict) -> str:

@@ -83,7 +83,7 @@ def simulate_on_ray(protocol_path: str | Path, data_dir: str | Path, ids: list[s
             results[refs[ref]] = _commit(store, *returned)
         drain_steps(steps, show)
     # a failed session stays claimed and empty, so the same command runs it again
-    failures.raise_if_any(len(refs), "were committed")
+    failures.raise_if_any(len(refs), "committed")
     return results
 
 

@@ -272,7 +272,7 @@ def _simulate_in_pool(protocol_path: str, data_dir: str, ids: list[str], seed: i
         for future, session in future_results(futures, failures, lambda: drain_steps(steps, show)):
             results[futures[future]] = session
         drain_steps(steps, show)
-    failures.raise_if_any(len(ids), "were kept")
+    failures.raise_if_any(len(ids), "kept")
     return results
 
 

@@ -27,7 +27,7 @@ def refuses_two(unit: int) -> dict:
 
 
 def _logged(message: str) -> str:
-    return Path(message.split("tracebacks in ")[1].split(";")[0]).read_text()
+    return Path(message.split("tracebacks in ")[1]).read_text()
 
 
 def _run(function, backend: str, jobs: int) -> tuple[dict, BaseException]:
@@ -45,16 +45,17 @@ def _check_bug(kept: dict, error: BaseException) -> None:
     message = str(error)
     assert message.startswith("1 of 4 units failed on its worker (first: unit=2: "
                               "ZeroDivisionError: float division by zero); the 3 others finished "
-                              "and were kept; tracebacks in ")
+                              "and were kept; run the same command again to rerun it; "
+                              "tracebacks in ")
     assert "in fails_on_two" in _logged(message)  # the worker's own traceback
 
 
 def _check_bad_input(kept: dict, error: BaseException) -> None:
     assert isinstance(error, UserInputError)
     assert sorted(kept) == [0, 1, 3]
-    line = error.one_line()
-    assert line.startswith("spec.yaml:7: unit: 1 of 4 units failed on its worker (first: unit=2: "
-                           "UserInputError: spec.yaml:7: unit: unit two is refused)")
+    assert error.one_line() == (
+        "spec.yaml:7: unit: unit two is refused (unit=2; 1 of 4 units failed on its worker; the 3 "
+        "others finished and were kept; run the same command again to rerun it)")
 
 
 def test_local_processes_keep_the_others_and_name_the_failed_unit():
@@ -76,12 +77,13 @@ def test_ray_tasks_keep_the_others_and_name_the_failed_unit():
 
 def test_no_failure_raises_nothing_and_several_are_counted():
     failures = UnitFailures("sessions")
-    failures.raise_if_any(3, "were committed")
+    failures.raise_if_any(3, "committed")
     failures.add("S01", KeyError("a"))
     failures.add("S03", KeyError("b"))
     with pytest.raises(WorkerError, match=r"^2 of 3 sessions failed on their workers \(first: "
-                       r"S01: KeyError: 'a'\); the 1 other were committed; .* rerun them$"):
-        failures.raise_if_any(3, "were committed")
+                       r"S01: KeyError: 'a'\); the 1 other finished and was committed; run the same command "
+                       r"again to rerun them; tracebacks in /"):
+        failures.raise_if_any(3, "committed")
 
 
 def test_a_unit_is_named_by_its_scalar_arguments():
@@ -94,7 +96,7 @@ def test_the_cli_prints_a_worker_error_in_one_line_with_status_1(monkeypatch, ca
     def failing_validation(*args, **kwargs):
         failures = UnitFailures("units")
         failures.add("task=screwdriver, method=cartesian, seed=1", ValueError("boom"))
-        failures.raise_if_any(2, "finished")
+        failures.raise_if_any(2)
 
     monkeypatch.setattr("hitl_study.workflows.validate.validate_participants", failing_validation)
     status = main(["validate-participants", "--seeds", "2", "--methods", "cartesian",
@@ -104,3 +106,5 @@ def test_the_cli_prints_a_worker_error_in_one_line_with_status_1(monkeypatch, ca
     assert err.count("\n") == 1
     assert err.startswith("error: 1 of 2 units failed on its worker (first: task=screwdriver, "
                           "method=cartesian, seed=1: ValueError: boom); the 1 other finished; ")
+    assert Path(err.split("tracebacks in ")[1].strip()).read_text().startswith(
+        "task=screwdriver, method=cartesian, seed=1\n")
