@@ -7,6 +7,7 @@ The protocol is the smallest the simulate tests use (two methods, one screwdrive
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import socket
@@ -262,7 +263,8 @@ def test_a_cluster_of_two_nodes_runs_a_policy_session_from_checkpoints_it_was_sh
                                  "--address", f"127.0.0.1:{port}"], env=env, capture_output=True,
                                 text=True, timeout=60).stdout
         active = status.split("Active:")[1].split("Pending:")[0]
-        assert active.count("node_") == 2 and "0.0/2.0 CPU" in status  # CPUs only on node two
+        # two nodes, 2 CPUs in all (used or not, as Ray last sampled): the head's are 0
+        assert active.count("node_") == 2 and re.search(r"[\d.]+/2\.0 CPU\b", status), status
     finally:
         for node in reversed(nodes):
             os.killpg(node.pid, signal.SIGKILL)
