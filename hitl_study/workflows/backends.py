@@ -159,7 +159,7 @@ def run_units(function: Callable[..., Any], units: Sequence[dict], *, backend: s
 
 def _run_on_ray(function: Callable[..., Any], units: Sequence[dict], jobs: int,
                 address: str | None, description: str, show_progress: bool,
-                report: Callable[[int, Any], None], kept: str) -> list[Any]:
+                report: Callable[[int, Any], None], kept: str | None) -> list[Any]:
     """Each unit a Ray task (one CPU); results fetched as they finish, returned in order."""
     import ray
     from rich.progress import Progress

@@ -81,7 +81,7 @@ def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]
     Returns
     -------
     (low, high) : tuple of float
-        NaN for fewer than three values; ``(cv, cv)`` when every value is the same.
+        NaN for fewer than three values; ``(0, 0)`` when every value is the same.
     """
     from scipy.stats import bootstrap
 
@@ -192,8 +192,9 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
              "switches / min | "
              "switching share | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
     for s in stats:
-        lines.append(f"| {s['task']} | {s['method']} | {s['n']} | {_interval(s, 'success_rate', '{:.0%}')} | "
-                     f"{s['mean_time_s']:.1f} | {_interval(s, 'cv_time', '{:.2f}')} | "
+        lines.append(f"| {s['task']} | {s['method']} | {s['n']} | "
+                     f"{_interval(s, 'success_rate', '{:.0%}')} | {s['mean_time_s']:.1f} | "
+                     f"{_interval(s, 'cv_time', '{:.2f}')} | "
                      f"{s['switches_per_min']:.1f} | {s['switch_share']:.1%} | "
                      f"{s['mental_rotation_share']:.1%} |")
     lines += ["", "## Beside the human figures", "",

@@ -14,21 +14,20 @@ def _bars(ax, stats: list[dict], metric: str, percent: bool) -> list[dict]:
     methods = sorted({s["method"] for s in stats})
     width = 0.8 / max(len(methods), 1)
     scale = 100 if percent else 1
-    bounds = (f"{metric}_ci_low", f"{metric}_ci_high")  # drawn as error bars where present
+    bounds = (f"{metric}_ci_low", f"{metric}_ci_high")
+    keys = [metric] + [b for b in bounds if all(b in s for s in stats)]  # error bars where known
     records = []
     for i, method in enumerate(methods):
-        values, errors = [], []
         for task in tasks:
             match = [s for s in stats if s["task"] == task and s["method"] == method]
-            record = {"task": task, "method": method,
-                      **{k: float(match[0][k]) if match else float("nan")
-                         for k in (metric, *bounds) if not match or k in match[0]}}
-            records.append(record)
-            value = record[metric]
-            values.append(scale * value)
-            errors.append([scale * (value - record.get(bounds[0], value)),
-                           scale * (record.get(bounds[1], value) - value)])
-        yerr = np.nan_to_num(np.array(errors).T) if any(b in records[-1] for b in bounds) else None
+            records.append({"task": task, "method": method,
+                            **{k: float(match[0][k]) if match else float("nan") for k in keys}})
+        mine = records[-len(tasks):]
+        values = scale * np.array([r[metric] for r in mine])
+        yerr = None
+        if len(keys) == 3:
+            lows, highs = (scale * np.array([r[b] for r in mine]) for b in bounds)
+            yerr = np.nan_to_num(np.vstack([values - lows, highs - values]))
         ax.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * width, values, width,
                yerr=yerr, capsize=2, label=method)
     ax.set_xticks(np.arange(len(tasks)), tasks)
