@@ -81,12 +81,13 @@ def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]
     Returns
     -------
     (low, high) : tuple of float
-        NaN for fewer than three values; ``(0, 0)`` when every value is the same.
+        NaN for fewer than five values (four have 35 distinct resamples: too few to mean much);
+        ``(0, 0)`` when every value is the same.
     """
     from scipy.stats import bootstrap
 
     values = np.asarray(values, dtype=float)
-    if values.size < 3 or values.mean() <= 0:
+    if values.size < 5 or values.mean() <= 0:
         return float("nan"), float("nan")
     if np.ptp(values) == 0:
         return 0.0, 0.0

@@ -76,8 +76,8 @@ def test_the_cv_interval_brackets_it_and_narrows_with_more_participants():
         widths[n] = np.mean(runs)
     assert low < 0.2 < high  # 320 participants: the population's CV
     assert widths[320] / widths[20] < 0.5  # about 1 / sqrt(16)
-    assert cv_interval([50.0, 50.0, 50.0]) == (0.0, 0.0)
-    assert all(np.isnan(cv_interval([50.0, 60.0])))
+    assert cv_interval([50.0] * 5) == (0.0, 0.0)
+    assert all(np.isnan(cv_interval([50.0, 60.0, 55.0, 70.0])))  # four: no interval
 
 
 def test_the_report_shows_each_interval(tmp_path):
