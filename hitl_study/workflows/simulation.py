@@ -51,7 +51,7 @@ def participant_ids(n: int) -> list[str]:
 
 
 def simulate_participant(protocol_path: str | Path, data_dir: str | Path, participant: str,
-                         seed: int = 0, queue: Any = None) -> SimulatedSession:
+                         seed: int = 0, queue: Any = None, claimed: bool = False) -> SimulatedSession:
     """Run (or resume, or skip) one simulated participant's session in the study's store.
 
     Parameters
@@ -64,6 +64,9 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
     queue : queue-like, optional
         Receives each :class:`~hitl_study.study.apparatus.SessionStep` as it happens (trials
         finished ...): structured messages, not text.
+    claimed : bool
+        The driver registered this session just before (:func:`claim_new_sessions`): it is run
+        from its start, not reported as resumed.
 
     Returns
     -------
@@ -84,7 +87,8 @@ def simulate_participant(protocol_path: str | Path, data_dir: str | Path, partic
                                         time.monotonic() - started)
             run = run_simulated_session(loaded, store, participant, seed,
                                         resume=existing is not None, progress=say)
-        return replace(run, seconds=time.monotonic() - started)
+        return replace(run, resumed=run.resumed and not claimed,
+                       seconds=time.monotonic() - started)
 
     # a worker that lost the write lock to the others for the whole busy timeout reopens the
     # store and resumes its session, waiting a little longer each time
@@ -257,18 +261,65 @@ def _simulate_here(protocol_path: str, data_dir: str, ids: list[str], seed: int,
     return results
 
 
+def claim_new_sessions(protocol_path: str | Path, data_dir: str | Path, ids: list[str]) -> set[str]:
+    """Register every participant of ``ids`` that has no session yet, in ``ids`` order.
+
+    Each takes the next free counterbalancing slot now, so the slots follow the ids whichever
+    worker starts first; sessions begun before keep theirs. A session's ``started_at`` is then
+    the moment its slot was claimed (as on Ray); its first block's is when it ran.
+
+    Returns
+    -------
+    set of str
+        The ids registered here.
+    """
+    from hitl_study.study.protocol import load_protocol
+    from hitl_study.study.runner import register
+    from hitl_study.study.store import Store
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
+
+    loaded = load_protocol(protocol_path)
+    claimed = set()
+    with Store(data_dir) as store:  # the participants' claims end with it, before workers start
+        for pid in ids:
+            if store.session_for(pid) is None:
+                register(store, loaded, pid, resume=False, synthetic=True,
+                         checkpoints=PolicyCheckpoints())
+                claimed.add(pid)
+    return claimed
+
+
+def slowest_first(ids: list[str], seed: int) -> list[str]:
+    """``ids`` by the participant's skill, lowest first (ties by id).
+
+    A session's length follows its participant's skill (r = -0.89 between skill and the sum of a
+    participant's nine trial times with Cartesian, Point-and-Go and HITL-D in docs/calibration),
+    so starting the longest first leaves the workers the shortest to share at the end.
+    """
+    from hitl_study.operators.params import draw_participant, participant_seed
+
+    skill = {pid: draw_participant(participant_seed(seed, pid)).skill for pid in ids}
+    return sorted(ids, key=lambda pid: (skill[pid], pid))
+
+
 def _simulate_in_pool(protocol_path: str, data_dir: str, ids: list[str], seed: int, jobs: int,
                       show: Callable[[Any], None]) -> dict[str, SimulatedSession]:
-    """The sessions in ``jobs`` worker processes, their steps shown as they come."""
+    """The sessions in ``jobs`` worker processes, their steps shown as they come.
+
+    The slots are claimed first, in id order; then the sessions start slowest first
+    (:func:`slowest_first`). Either way each participant gets the same slot and the same trials
+    as with one process.
+    """
     from multiprocessing import Manager
 
     from hitl_study.workflows.failures import UnitFailures, future_results
 
+    claimed = claim_new_sessions(protocol_path, data_dir, ids)
     results, failures = {}, UnitFailures("sessions")
     with Manager() as manager, ProcessPoolExecutor(max_workers=jobs) as pool:
         steps = manager.Queue()
         futures = {pool.submit(simulate_participant, protocol_path, data_dir, pid, seed,
-                               steps): pid for pid in ids}
+                               steps, pid in claimed): pid for pid in slowest_first(ids, seed)}
         for future, session in future_results(futures, failures, lambda: drain_steps(steps, show)):
             results[futures[future]] = session
         drain_steps(steps, show)
