@@ -28,12 +28,10 @@ from hitl_study.types import SessionStatus
 from hitl_study.workflows.ray_sessions import claim_sessions, protocol_files, run_claimed_session
 from hitl_study.workflows.simulation import simulate_study
 
+from tests.workflows.small_protocol import PROTOCOL_TEXT
+
 ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "hitl_study"]
-PROTOCOL_TEXT = (
-    "study: ray_sessions_test\nmethods: [{controller: cartesian}, {controller: point_and_go}]\n"
-    "tasks: [{task: screwdriver}]\ntrials_per_block: 1\nfamiliarization_s: 0\n"
-    "trial_timeout_s: 6\nforms: {after_block: [likert_teleop]}\n")
 TIMESTAMPS = ["started_at", "ended_at"]
 
 

@@ -14,10 +14,8 @@ from hitl_study.study.export import trials_table
 from hitl_study.study.store import Store
 from hitl_study.workflows.simulation import participant_ids, simulate_study, slowest_first
 
-PROTOCOL_TEXT = (
-    "study: simulation_test\nmethods: [{controller: cartesian}, {controller: point_and_go}]\n"
-    "tasks: [{task: screwdriver}]\ntrials_per_block: 1\nfamiliarization_s: 0\n"
-    "trial_timeout_s: 6\nforms: {after_block: [likert_teleop]}\n")
+from tests.workflows.small_protocol import PROTOCOL_TEXT
+
 SEED = 3
 
 
