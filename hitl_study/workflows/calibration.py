@@ -70,6 +70,16 @@ def _cv(values: list[float]) -> float:
     return float(values.std(ddof=1) / values.mean())
 
 
+def _bca_interval(samples: tuple[np.ndarray, ...], statistic, level: float) -> tuple[float, float]:
+    """BCa interval of ``statistic`` over participants (samples paired by participant)."""
+    from scipy.stats import bootstrap
+
+    result = bootstrap(samples, statistic, paired=len(samples) > 1, confidence_level=level,
+                       n_resamples=CV_RESAMPLES, method="BCa",
+                       rng=np.random.default_rng(CV_SEED))
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
 def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]:
     """Bootstrap interval of the CV of ``values``: bias-corrected and accelerated (BCa, Efron
     1987, J. Am. Stat. Assoc. 82), which the sample CV's downward bias needs.
@@ -84,8 +94,6 @@ def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]
         NaN for fewer than five values (four have 35 distinct resamples: too few to mean much);
         ``(0, 0)`` when every value is the same.
     """
-    from scipy.stats import bootstrap
-
     values = np.asarray(values, dtype=float)
     if values.size < 5 or values.mean() <= 0:
         return float("nan"), float("nan")
@@ -95,9 +103,33 @@ def cv_interval(values: list[float], level: float = 0.95) -> tuple[float, float]
     def cv(sample, axis=-1):
         return np.std(sample, ddof=1, axis=axis) / np.mean(sample, axis=axis)
 
-    result = bootstrap((values,), cv, confidence_level=level, n_resamples=CV_RESAMPLES,
-                       method="BCa", rng=np.random.default_rng(CV_SEED))
-    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return _bca_interval((values,), cv, level)
+
+
+def share_interval(parts: list[float], totals: list[float],
+                   level: float = 0.95) -> tuple[float, float]:
+    """Bootstrap interval of the share ``sum(parts) / sum(totals)`` (one pair per participant).
+
+    The switching share is a ratio of sums, so participants are resampled with their own trial
+    time: BCa over the pairs, as :func:`cv_interval`. Twenty participants pin a share of about
+    10 % down to about +-2 points.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        NaN for fewer than five participants; ``(s, s)`` when every participant's share is ``s``.
+    """
+    parts, totals = np.asarray(parts, dtype=float), np.asarray(totals, dtype=float)
+    if parts.size < 5 or totals.sum() <= 0:
+        return float("nan"), float("nan")
+    each = parts / totals
+    if np.ptp(each) == 0:
+        return float(each[0]), float(each[0])
+
+    def share(p, t, axis=-1):
+        return np.sum(p, axis=axis) / np.sum(t, axis=axis)
+
+    return _bca_interval((parts, totals), share, level)
 
 
 def task_method_stats(rows: list[dict]) -> list[dict]:
@@ -108,7 +140,7 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
     The switching share is the summed time from stopping to switch until moving again (the
     switch cost, the press, a reaction time, and any mental rotation before the first push in the
     new mode) over the summed trial time, as Herlant et al. measure it as a share of execution
-    time. The CV is over the successful trials' times (one per participant), with its 95 %
+    time, with its 95 % BCa interval over participants (:func:`share_interval`). The CV is over the successful trials' times (one per participant), with its 95 %
     BCa bootstrap interval (:func:`cv_interval`); the success rate has its 95 % Wilson
     score interval (:func:`hitl_study.analysis.power.wilson_interval`).
     """
@@ -121,6 +153,8 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
         done = [r["time_s"] for r in sel if r["success"]]
         success_low, success_high = wilson_interval(len(done), len(sel))
         cv_low, cv_high = cv_interval(done)
+        switching = [r.get("switch_time_s", 0.0) for r in sel]
+        share_low, share_high = share_interval(switching, [r["time_s"] for r in sel])
         out.append({
             "task": task, "method": method, "n": len(sel),
             "success_rate": float(np.mean([r["success"] for r in sel])),
@@ -129,7 +163,8 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
             "cv_time": _cv(done), "cv_time_ci_low": cv_low, "cv_time_ci_high": cv_high,
             "n_successful": len(done),
             "switches_per_min": float(np.mean([r["switches"] / (r["time_s"] / 60.0) for r in sel])),
-            "switch_share": float(sum(r.get("switch_time_s", 0.0) for r in sel) / total),
+            "switch_share": float(sum(switching) / total),
+            "switch_share_ci_low": share_low, "switch_share_ci_high": share_high,
             "mental_rotation_share": float(sum(r.get("mental_rotation_s", 0.0) for r in sel)
                                            / total),
         })
@@ -191,12 +226,12 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
              "## Per task and method", "",
              "| task | method | n | success (95 % CI) | mean time, s | CV of time (95 % CI) | "
              "switches / min | "
-             "switching share | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
+             "switching share (95 % CI) | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
     for s in stats:
         lines.append(f"| {s['task']} | {s['method']} | {s['n']} | "
                      f"{_interval(s, 'success_rate', '{:.0%}')} | {s['mean_time_s']:.1f} | "
                      f"{_interval(s, 'cv_time', '{:.2f}')} | "
-                     f"{s['switches_per_min']:.1f} | {s['switch_share']:.1%} | "
+                     f"{s['switches_per_min']:.1f} | {_interval(s, 'switch_share', '{:.1%}')} | "
                      f"{s['mental_rotation_share']:.1%} |")
     lines += ["", "## Beside the human figures", "",
               "| statistic | simulated | human | source |", "|---|---|---|---|"]

@@ -8,6 +8,7 @@ import pytest
 from hitl_study.workflows.calibration import (
     PUBLISHED_FIGURES,
     cv_interval,
+    share_interval,
     task_method_stats,
     write_report,
 )
@@ -80,6 +81,28 @@ def test_the_cv_interval_brackets_it_and_narrows_with_more_participants():
     assert all(np.isnan(cv_interval([50.0, 60.0, 55.0, 70.0])))  # four: no interval
 
 
+def test_the_share_interval_resamples_participants_with_their_own_time():
+    rng = np.random.default_rng(5)
+    widths = {}
+    for n in (20, 320):  # trials of 60-180 s, each switching 10 % of its time give or take 3 points
+        runs = []
+        for _ in range(3):
+            totals = rng.uniform(60.0, 180.0, n)
+            parts = totals * np.clip(0.10 + 0.03 * rng.standard_normal(n), 0.0, None)
+            low, high = share_interval(list(parts), list(totals))
+            assert low < parts.sum() / totals.sum() < high
+            runs.append(high - low)
+        widths[n] = np.mean(runs)
+    assert low < 0.10 < high  # 320 participants: the population's share
+    assert widths[320] / widths[20] < 0.5  # about 1 / sqrt(16)
+    # the share of the summed time, not the mean of the shares: one participant switching
+    # 50 % of 600 s beside five at 10 % of 60 s is 336 / 900 = 37 % (the mean share: 17 %)
+    low, high = share_interval([6.0] * 5 + [300.0], [60.0] * 5 + [600.0])
+    assert low == pytest.approx(0.1) and 0.4 < high < 0.5
+    assert share_interval([6.0] * 5, [60.0] * 5) == (0.1, 0.1)
+    assert all(np.isnan(share_interval([6.0] * 4, [60.0] * 4)))  # four: no interval
+
+
 def test_the_report_shows_each_interval(tmp_path):
     rows = _people([40.0, 50.0, 55.0, 60.0, 70.0, 80.0, 90.0, 100.0, 45.0, 65.0], successes=10)
     write_report(rows, tmp_path)
@@ -87,5 +110,8 @@ def test_the_report_shows_each_interval(tmp_path):
     report = (tmp_path / "report.md").read_text()
     cv = f"{stats['cv_time']:.2f} ({stats['cv_time_ci_low']:.2f}-{stats['cv_time_ci_high']:.2f})"
     assert f"| 100% (72%-100%) | 65.5 | {cv} |" in report  # Wilson for 10 of 10: 0.722-1
+    share = (f"{stats['switch_share']:.1%} ({stats['switch_share_ci_low']:.1%}-"
+             f"{stats['switch_share_ci_high']:.1%})")
+    assert f"| {share} |" in report
     figure = (tmp_path / "cv_time.csv").read_text().splitlines()
     assert figure[0] == "task,method,cv_time,cv_time_ci_low,cv_time_ci_high"
