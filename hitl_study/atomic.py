@@ -59,7 +59,8 @@ def _remove_leftovers(target: Path) -> None:
 
 
 def check_output_dir(path: str | Path) -> None:
-    """Refuse (``UserInputError``) an output directory that is a file or lies inside a file.
+    """Refuse (``UserInputError``) an output directory that is a file, lies inside a file, or
+    cannot be written (the directory, or the nearest of its parents that exists).
 
     Commands call it on their directory options before any work, so that a long run never
     ends in a traceback at its first write.
@@ -67,16 +68,31 @@ def check_output_dir(path: str | Path) -> None:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UserInputError("is a file; expected a directory", path=path)
-    _check_parents(path)
+    if path.is_dir():
+        _check_writable(path, path)
+    else:
+        _check_parents(path)
 
 
 def _check_parents(path: Path) -> None:
-    """Refuse ``path`` if the nearest of its parents that exists is a file."""
+    """Refuse ``path`` if the nearest of its parents that exists is a file or cannot be written."""
     for existing in path.parents:
         if existing.exists():
             if not existing.is_dir():
                 raise UserInputError(f"is a file, so it cannot hold {path}", path=existing)
+            _check_writable(existing, path)
             return
+
+
+def _check_writable(directory: Path, path: Path) -> None:
+    """Make and remove an empty directory in ``directory``: the one test that a read-only
+    mount, a pseudo file system (``/proc``) or missing rights all fail, root or not."""
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".hitl-study-probe-", dir=directory))
+    except OSError as exc:
+        reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
+        where = "" if directory == path else f" (in {directory})"
+        raise UserInputError(f"cannot be written: {reason}{where}", path=path) from None
 
 
 def check_output_file(path: str | Path, what: str = "a file") -> None:
@@ -119,6 +135,7 @@ def _check_target(target: Path, legacy_markers: Sequence[str]) -> None:
     if not os.access(target, os.W_OK | os.X_OK):  # its files could not be removed after the swap
         raise UserInputError("cannot replace the output directory: Permission denied "
                              "(it is read-only)", path=target)
+    _check_writable(target.parent, target)  # the new output is made beside it, then renamed
 
 
 def _os_error(exc: OSError, path: Path) -> UserInputError:

@@ -65,3 +65,17 @@ def test_foreign_files_and_a_file_in_the_way_are_refused_before_anything_is_writ
     with replace_dir_atomically(legacy, legacy_markers=("data_dictionary.csv",)) as tmp:
         (tmp / "b").write_text("1")
     assert sorted(p.name for p in legacy.iterdir()) == [MARKER, "b"]
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_a_place_that_cannot_be_written_is_refused_even_for_root(tmp_path):
+    # /proc takes no new directory whoever asks; before, only a file in the way was refused
+    from hitl_study.atomic import check_output_dir, check_output_file, check_replaceable
+
+    for check, path in ((check_output_dir, "/proc/hitl-out"), (check_output_file, "/proc/x.json"),
+                        (check_replaceable, "/proc/hitl-out/report")):
+        with pytest.raises(UserInputError, match=r"cannot be written: .* \(in /proc\)"):
+            check(path)
+    check_output_dir(tmp_path / "new" / "out")  # a writable parent: fine, and nothing is left
+    check_replaceable(tmp_path)
+    assert list(tmp_path.iterdir()) == []

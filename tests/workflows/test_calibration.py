@@ -1,6 +1,10 @@
 """The calibration report: statistics from trial rows, written beside the published figures."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +16,8 @@ from hitl_study.workflows.calibration import (
     task_method_stats,
     write_report,
 )
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _rows():
@@ -115,3 +121,17 @@ def test_the_report_shows_each_interval(tmp_path):
     assert f"| {share} |" in report
     figure = (tmp_path / "cv_time.csv").read_text().splitlines()
     assert figure[0] == "task,method,cv_time,cv_time_ci_low,cv_time_ci_high"
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_a_report_that_cannot_be_written_is_refused_before_any_trial_runs(tmp_path):
+    # before, the trials ran and the command failed at the end, when the report was written
+    done = subprocess.run(
+        [sys.executable, "-m", "hitl_study", "validate-participants", "--methods", "cartesian",
+         "--tasks", "screwdriver", "--seeds", "1", "--report", "/proc/hitl-report"],
+        cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True,
+        text=True, timeout=300)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "error: /proc/hitl-report: cannot be written: No such file or directory (in /proc)"]
+    assert "simulated trials" not in done.stdout + done.stderr  # no progress bar: nothing ran
