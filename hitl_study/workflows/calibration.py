@@ -171,6 +171,34 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
     return out
 
 
+#: The task label of a method's switching share over all its tasks.
+ALL_TASKS = "all tasks"
+
+
+def pooled_switch_share(rows: list[dict]) -> list[dict]:
+    """Per method run on more than one task: the switching share over all its trials.
+
+    Herlant et al.'s 17 % is one figure over their participants' whole sessions, so this is the
+    statistic that compares with it like for like; the per-task shares show how it varies with
+    what a task asks (a task of long moves and few turns switches less). Each participant (seed)
+    counts once, with their summed switching and trial time, in :func:`share_interval`.
+    """
+    out = []
+    for method in sorted({r["method"] for r in rows}):
+        sel = [r for r in rows if r["method"] == method]
+        tasks = {r["task"] for r in sel}
+        if len(tasks) < 2:
+            continue
+        seeds = sorted({r["seed"] for r in sel})
+        parts = [sum(r.get("switch_time_s", 0.0) for r in sel if r["seed"] == s) for s in seeds]
+        totals = [sum(r["time_s"] for r in sel if r["seed"] == s) for s in seeds]
+        low, high = share_interval(parts, totals)
+        out.append({"task": ALL_TASKS, "method": method, "n": len(seeds), "n_tasks": len(tasks),
+                    "switch_share": float(sum(parts) / sum(totals)),
+                    "switch_share_ci_low": low, "switch_share_ci_high": high})
+    return out
+
+
 def participant_stats(rows: list[dict]) -> dict:
     """Reaction times (one per participant) and correction times (every corrected axis)."""
     reaction = {r["seed"]: r["reaction_time_s"] for r in rows if "reaction_time_s" in r}
@@ -217,7 +245,7 @@ def _band(ref: dict, pattern: str) -> str:
 
 
 def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[str],
-               practice: str) -> str:
+               practice: str, pooled: list[dict]) -> str:
     lines = ["# Simulated participants against published human figures", "",
              "Written by `hitl-study validate-participants --report`. Each statistic of the "
              "simulated participants stands beside a human figure and its source; none of the "
@@ -233,9 +261,14 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
                      f"{_interval(s, 'cv_time', '{:.2f}')} | "
                      f"{s['switches_per_min']:.1f} | {_interval(s, 'switch_share', '{:.1%}')} | "
                      f"{s['mental_rotation_share']:.1%} |")
+    if pooled:
+        lines += ["", "Switching share over all tasks (each participant's trials together, as "
+                  "Herlant et al. report it): " + "; ".join(
+                      f"{s['method']} {_interval(s, 'switch_share', '{:.1%}')}" for s in pooled)
+                  + "."]
     lines += ["", "## Beside the human figures", "",
               "| statistic | simulated | human | source |", "|---|---|---|---|"]
-    for key, sim in _compared(stats, people, rotation):
+    for key, sim in _compared(stats, people, rotation, pooled):
         ref = PUBLISHED_FIGURES[key]
         human = _fmt(ref["human"], "{:.3g}") + f" ({_band(ref, '{:.3g}')})"
         lines.append(f"| {ref['what']} | {sim} | {human} | {ref['source']} |")
@@ -245,14 +278,15 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
     return "\n".join(lines)
 
 
-def _compared(stats: list[dict], people: dict, rotation: dict) -> list[tuple[str, str]]:
-    def per(metric: str, pattern: str) -> str:
+def _compared(stats: list[dict], people: dict, rotation: dict,
+              pooled: list[dict]) -> list[tuple[str, str]]:
+    def per(metric: str, pattern: str, extra: tuple = ()) -> str:
         return "; ".join(f"{s['method']} {s['task']} {_interval(s, metric, pattern)}"
-                         for s in stats if np.isfinite(s[metric]))
+                         for s in (*extra, *stats) if np.isfinite(s[metric]))
 
     react, corr = _summary(people["reaction_time_s"]), _summary(people["correction_time_s"])
     return [
-        ("switch_share", per("switch_share", "{:.1%}")),
+        ("switch_share", per("switch_share", "{:.1%}", tuple(pooled))),
         ("reaction_time_s", f"median {_fmt(react['median'], '{:.3f}')} s (n = {react['n']})"),
         ("correction_time_s", f"median {_fmt(corr['median'], '{:.3f}')} s, IQR "
                               f"{_fmt(corr['q25'], '{:.3f}')}-{_fmt(corr['q75'], '{:.3f}')} "
@@ -282,6 +316,7 @@ def write_report(rows: list[dict], out_dir: Path) -> list[str]:
     from hitl_study.workflows.calibration_figures import draw_figures
 
     stats = task_method_stats(rows)
+    pooled = pooled_switch_share(rows)
     people = participant_stats(rows)
     slopes = list({r["seed"]: r.get("rotation_s_per_deg", 0.0) for r in rows}.values()) or [0.0]
     rotation = {"min": float(min(slopes)), "max": float(max(slopes)),
@@ -291,9 +326,9 @@ def write_report(rows: list[dict], out_dir: Path) -> list[str]:
     _write_csv(out_dir / "task_method.csv", stats)
     _write_csv(out_dir / "participant_times.csv",
                [{"kind": k, "seconds": v} for k, vals in people.items() for v in vals])
-    figures = draw_figures(stats, people, PUBLISHED_FIGURES, out_dir)
+    figures = draw_figures(stats, people, PUBLISHED_FIGURES, out_dir, pooled)
     (out_dir / "calibration.json").write_text(json.dumps({
-        "references": PUBLISHED_FIGURES, "task_method": stats,
+        "references": PUBLISHED_FIGURES, "task_method": stats, "switch_share_all_tasks": pooled,
         "reaction_time_s": _summary(people["reaction_time_s"]),
         "correction_time_s": _summary(people["correction_time_s"]),
         "rotation_s_per_deg": rotation}, indent=1, default=str))
@@ -301,5 +336,5 @@ def write_report(rows: list[dict], out_dir: Path) -> list[str]:
     practice_text = ", ".join(f"{s:g} s" for s in practice) if any(practice) else "none"
     (out_dir / "report.md").write_text(_report_md(stats, people, rotation,
                                                   [f for f in figures if f.endswith(".png")],
-                                                  practice_text))
+                                                  practice_text, pooled))
     return sorted(p.name for p in out_dir.iterdir())

@@ -67,8 +67,10 @@ def _times(ax, values: list[float], ref: dict, title: str) -> None:
     ax.legend(fontsize=8)
 
 
-def draw_figures(stats: list[dict], people: dict, references: dict, out_dir: Path) -> list[str]:
-    """Switching share, CV of completion time, success, reaction / correction times."""
+def draw_figures(stats: list[dict], people: dict, references: dict, out_dir: Path,
+                 pooled: list[dict] = ()) -> list[str]:
+    """Switching share (per task, and ``pooled`` over all tasks), CV of completion time, success,
+    reaction / correction times."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,7 +82,8 @@ def draw_figures(stats: list[dict], people: dict, references: dict, out_dir: Pat
                                    ("success_rate", "success, %", True)):
         fig, ax = plt.subplots(figsize=(6.4, 3.6))
         _reference(ax, references[metric], percent)
-        records = _bars(ax, stats, metric, percent)
+        records = _bars(ax, [*pooled, *stats] if metric == "switch_share" else stats, metric,
+                        percent)
         ax.set_ylabel(label)
         ax.set_title(references[metric]["what"], fontsize=9)
         written += _save(fig, out_dir, metric, records)

@@ -11,7 +11,9 @@ import pytest
 
 from hitl_study.workflows.calibration import (
     PUBLISHED_FIGURES,
+    ALL_TASKS,
     cv_interval,
+    pooled_switch_share,
     share_interval,
     task_method_stats,
     write_report,
@@ -107,6 +109,28 @@ def test_the_share_interval_resamples_participants_with_their_own_time():
     assert low == pytest.approx(0.1) and 0.4 < high < 0.5
     assert share_interval([6.0] * 5, [60.0] * 5) == (0.1, 0.1)
     assert all(np.isnan(share_interval([6.0] * 4, [60.0] * 4)))  # four: no interval
+
+
+def test_the_pooled_share_counts_each_participant_once_over_all_their_trials(tmp_path):
+    # five participants: a short task switching 20 % of 50 s, a long one switching 5 % of 150 s
+    rows = []
+    for seed in range(5):
+        base = {**_rows()[0], "seed": seed}
+        rows += [{**base, "task": "screwdriver", "time_s": 50.0 + seed, "switch_time_s": 10.0},
+                 {**base, "task": "unstack", "time_s": 150.0 + seed, "switch_time_s": 7.5}]
+    rows.append({**_rows()[0], "method": "point_and_go"})  # one task only: no pooled figure
+    (pooled,) = pooled_switch_share(rows)
+    assert (pooled["task"], pooled["method"], pooled["n"], pooled["n_tasks"]) == (
+        ALL_TASKS, "cartesian", 5, 2)
+    assert pooled["switch_share"] == pytest.approx(87.5 / 1020.0)  # not the mean share, 12.5 %
+    assert pooled["switch_share_ci_low"] < pooled["switch_share"] < pooled["switch_share_ci_high"]
+    write_report(rows, tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    low, high = pooled["switch_share_ci_low"], pooled["switch_share_ci_high"]
+    assert f"over all tasks (each participant's trials together, as Herlant et al. report it): " \
+           f"cartesian 8.6% ({low:.1%}-{high:.1%})." in report
+    figure = (tmp_path / "switch_share.csv").read_text()
+    assert f"{ALL_TASKS},cartesian,0.0857" in figure
 
 
 def test_the_report_shows_each_interval(tmp_path):
