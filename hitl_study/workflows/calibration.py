@@ -140,9 +140,10 @@ def task_method_stats(rows: list[dict]) -> list[dict]:
     The switching share is the summed time from stopping to switch until moving again (the
     switch cost, the press, a reaction time, and any mental rotation before the first push in the
     new mode) over the summed trial time, as Herlant et al. measure it as a share of execution
-    time, with its 95 % BCa interval over participants (:func:`share_interval`). The CV is over the successful trials' times (one per participant), with its 95 %
-    BCa bootstrap interval (:func:`cv_interval`); the success rate has its 95 % Wilson
-    score interval (:func:`hitl_study.analysis.power.wilson_interval`).
+    time, with its 95 % BCa interval over participants (:func:`share_interval`). The CV is over
+    the successful trials' times (one per participant), with its 95 % BCa bootstrap interval
+    (:func:`cv_interval`); the success rate has its 95 % Wilson score interval
+    (:func:`hitl_study.analysis.power.wilson_interval`).
     """
     from hitl_study.analysis.power import wilson_interval
 
@@ -254,7 +255,8 @@ def _report_md(stats: list[dict], people: dict, rotation: dict, figures: list[st
              "## Per task and method", "",
              "| task | method | n | success (95 % CI) | mean time, s | CV of time (95 % CI) | "
              "switches / min | "
-             "switching share (95 % CI) | mental rotation share |", "|---|---|---|---|---|---|---|---|---|"]
+             "switching share (95 % CI) | mental rotation share |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for s in stats:
         lines.append(f"| {s['task']} | {s['method']} | {s['n']} | "
                      f"{_interval(s, 'success_rate', '{:.0%}')} | {s['mean_time_s']:.1f} | "
