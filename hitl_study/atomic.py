@@ -91,8 +91,8 @@ def _check_writable(directory: Path, path: Path) -> None:
         os.rmdir(tempfile.mkdtemp(prefix=".hitl-study-probe-", dir=directory))
     except OSError as exc:
         reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
-        where = "" if directory == path else f" (in {directory})"
-        raise UserInputError(f"cannot be written: {reason}{where}", path=path) from None
+        problem = "is not writable" if directory == path else f"cannot create it in {directory}"
+        raise UserInputError(f"{problem} ({reason})", path=path) from None
 
 
 def check_output_file(path: str | Path, what: str = "a file") -> None:

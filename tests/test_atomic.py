@@ -74,7 +74,7 @@ def test_a_place_that_cannot_be_written_is_refused_even_for_root(tmp_path):
 
     for check, path in ((check_output_dir, "/proc/hitl-out"), (check_output_file, "/proc/x.json"),
                         (check_replaceable, "/proc/hitl-out/report")):
-        with pytest.raises(UserInputError, match=r"cannot be written: .* \(in /proc\)"):
+        with pytest.raises(UserInputError, match=r"cannot create it in /proc \("):
             check(path)
     check_output_dir(tmp_path / "new" / "out")  # a writable parent: fine, and nothing is left
     check_replaceable(tmp_path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -37,4 +38,5 @@ def test_notebook_executes(tmp_path, monkeypatch):
     assert "F(" in text and "ε = ." in text
     assert any("image/svg+xml" in o.get("data", {}) for c in nb.cells for o in c.get("outputs", []))
     assert (tmp_path / "out" / "report.html").exists()
-    assert "6 trials;" not in text and "162 trials;" in text  # 6 x 3 x 3 x 3 trials
+    counts = re.findall(r"^(\d+) trials;", text, flags=re.M)  # the loading cell's line
+    assert counts == ["162"], (counts, text[:2000])  # 6 x 3 x 3 x 3 trials

@@ -351,5 +351,5 @@ def test_out_cannot_be_created(tmp_path, capsys):
     export = write_export(tmp_path / "export")
     out = Path("/sys/hitl-study-analysis-out")
     assert_refused(["analyze", "--data", export, "--out", out], capsys,
-                   mentions=("/sys", "cannot write the output directory"))
+                   mentions=("/sys", "cannot create it in /sys"))
     assert not out.exists()

@@ -157,5 +157,5 @@ def test_a_report_that_cannot_be_written_is_refused_before_any_trial_runs(tmp_pa
         text=True, timeout=300)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "error: /proc/hitl-report: cannot be written: No such file or directory (in /proc)"]
+        "error: /proc/hitl-report: cannot create it in /proc (No such file or directory)"]
     assert "simulated trials" not in done.stdout + done.stderr  # no progress bar: nothing ran
