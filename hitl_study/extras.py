@@ -12,8 +12,6 @@ EXTRA_OF_MODULE = {
     "rtbdata": "sim",
     "trimesh": "sim",
     "fast_simplification": "sim",
-    "trimesh": "sim",
-    "fast_simplification": "sim",
     "torch": "policy",
     "diffusers": "policy",
     "zarr": "policy",

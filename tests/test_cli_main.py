@@ -65,5 +65,5 @@ def test_bench_refuses_an_unknown_section_before_measuring(tmp_path, capsys, onl
     out = tmp_path / "bench.json"
     assert main(["bench", *only, "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: --only 'nope': expected one of analysis, sim, policy, trials, demos"]
+    assert err == ["error: --only 'nope': expected one of analysis, sim, policy, trials, demos, study"]
     assert not out.exists()

@@ -22,29 +22,44 @@ BENCH_MODULES = {
     "policy": "hitl_study.policy.bench",
     "trials": "hitl_study.workflows.bench",
     "demos": "hitl_study.workflows.demo_bench",
+    "study": "hitl_study.workflows.study_bench",
 }
+#: sections run only when named in ``--only``: the full simulated study takes about half an hour
+OPT_IN = frozenset({"study"})
+
+
+def selected_sections(only: list[str]) -> list[str]:
+    """The sections ``--only`` names (comma-separated or repeated), else every one not opt-in.
+
+    Raises
+    ------
+    UserInputError
+        A name that is no section.
+    """
+    names = [name.strip() for item in only for name in item.split(",") if name.strip()]
+    unknown = [name for name in names if name not in BENCH_MODULES]
+    if unknown:
+        raise UserInputError(f"--only {unknown[0]!r}: expected one of {', '.join(BENCH_MODULES)}")
+    return [s for s in BENCH_MODULES if (s in names if names else s not in OPT_IN)]
 
 
 @app.command()
 def bench(
     out: Path = typer.Option(Path("bench.json"), help="JSON file for the figures."),
-    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy, trials, demos; "
-                                   "repeat the option or separate them with commas)."),
+    only: list[str] = typer.Option([], help="Run only these sections (analysis, sim, policy, trials, demos, "
+                                   "study; repeat the option or separate them with commas). Without it, "
+                                   "every section but study (the 12-participant study, ~30 min)."),
     quick: bool = typer.Option(False, help="Fewer repetitions (a smoke run)."),
 ) -> None:
     """Measure speed figures (side by side where they compare) and write them as JSON."""
     from hitl_study.atomic import check_output_file
 
     check_output_file(out, "a JSON file")  # before the benchmarks, not after them
-    only = [name.strip() for item in only for name in item.split(",") if name.strip()]
-    unknown = [name for name in only if name not in BENCH_MODULES]
-    if unknown:
-        raise UserInputError(f"--only {unknown[0]!r}: expected one of {', '.join(BENCH_MODULES)}")
+    sections = selected_sections(only)
     console = Console(stderr=True)
     results: dict = {"version": __version__, "machine": platform.platform(), "sections": {}}
-    for section, module_name in BENCH_MODULES.items():
-        if only and section not in only:
-            continue
+    for section in sections:
+        module_name = BENCH_MODULES[section]
         try:
             module = import_module(module_name)
         except ModuleNotFoundError as exc:

@@ -17,6 +17,8 @@ module here serves one command or a few related ones, and a command in
   ``validate-participants`` and its calibration report;
 - :mod:`~hitl_study.workflows.recording`, :mod:`~hitl_study.workflows.train_all`: ``record-demos``
   and ``train-all``.
+- :mod:`~hitl_study.workflows.bench`, :mod:`~hitl_study.workflows.demo_bench`,
+  :mod:`~hitl_study.workflows.study_bench`: ``bench``'s trials, demos and study sections.
 
 Nothing below imports this package (``tests/test_layers.py``); importing it loads nothing heavy,
 each module imports PyBullet or torch itself when it needs them.

@@ -1,0 +1,132 @@
+"""Speed of a whole simulated study, with a reading of the machine's speed beside it.
+
+Bench section ``study`` (opt-in: ``hitl-study bench --only study``): issue #15's case, the
+stage-1 protocol with 12 simulated participants on 2 local workers (goal: 20 min wall on 2
+cores), run into a scratch store that is removed afterwards. Two machine readings go with it,
+so that runs on different machines (or one machine on different days) can be compared: a pure
+Python loop and PyBullet's step of the bare arm. docs/simulation.md ("A full simulated study")
+has the figures measured so far.
+"""
+
+from __future__ import annotations
+
+import resource
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from hitl_study.errors import UserInputError
+
+ROOT = Path(__file__).resolve().parents[2]
+PROTOCOL = ROOT / "protocols" / "hitl_d_user_study.yaml"
+PARTICIPANTS, JOBS = 12, 2
+GOAL_WALL_S = 20 * 60.0
+
+
+def _cpu_s() -> float:
+    """User + system CPU seconds of this process and of its children that have ended."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def python_loop_s(additions: int = 10_000_000, repeats: int = 3) -> float:
+    """Median seconds of a pure-Python loop of ``additions`` additions (the interpreter's speed)."""
+    times = []
+    for _ in range(repeats):
+        start, total = time.perf_counter(), 0
+        for i in range(additions):
+            total += i
+        times.append(time.perf_counter() - start)
+    return round(statistics.median(times), 3)
+
+
+def arm_physics_us(substeps: int = 2400) -> float:
+    """Microseconds per physics sub-step of the table and the arm alone, after 1 s of settling.
+
+    The part of every tick that no controller or participant changes (docs/simulation.md,
+    "Where a session's time goes").
+    """
+    import pybullet as p
+
+    from hitl_study.sim.world import World
+
+    world = World()
+    try:
+        for _ in range(240):
+            p.stepSimulation(physicsClientId=world.client)
+        start = time.perf_counter()
+        for _ in range(substeps):
+            p.stepSimulation(physicsClientId=world.client)
+        return round((time.perf_counter() - start) / substeps * 1e6, 1)
+    finally:
+        world.close()
+
+
+def study_speed(protocol: str | Path, participants: int, jobs: int, seed: int = 0) -> dict:
+    """Simulate ``participants`` sessions of ``protocol`` on ``jobs`` local workers and time them.
+
+    Returns
+    -------
+    dict
+        ``protocol``, ``participants``, ``jobs``, ``wall_s``, ``cpu_s`` (this process and its
+        workers), ``cpu_share`` (CPU seconds per wall second), ``sessions_completed``,
+        ``session_wall_s`` (min, median, max), ``trials``, ``solved_share``,
+        ``simulated_trial_s`` (the trials' completion times summed) and
+        ``simulated_trial_s_per_cpu_s`` (familiarization not counted); the scratch store is
+        removed.
+    """
+    from hitl_study import constants as C
+    from hitl_study.study.export import trials_table
+    from hitl_study.study.preflight import validate_protocol
+    from hitl_study.study.store import Store
+    from hitl_study.workflows.checkpoints import PolicyCheckpoints
+    from hitl_study.workflows.simulation import simulate_study
+
+    validate_protocol(protocol, checkpoints=PolicyCheckpoints())  # a missing checkpoint: now
+    scratch = Path(tempfile.mkdtemp(prefix="hitl_study_bench_"))
+    try:
+        cpu0, start = _cpu_s(), time.perf_counter()
+        sessions = simulate_study(protocol, scratch / "data", participants, seed=seed, jobs=jobs,
+                                  show_progress=True)
+        wall, cpu = time.perf_counter() - start, _cpu_s() - cpu0
+        with Store.existing(scratch / "data") as store:
+            trials = trials_table(store)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    lengths = sorted(s.seconds for s in sessions)
+    simulated = float(trials[C.COMPLETION_TIME_S].sum())
+    return {"protocol": str(protocol), "participants": participants, "jobs": jobs,
+            "wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "cpu_share": round(cpu / wall, 2),
+            "sessions_completed": sum(s.status == "completed" for s in sessions),
+            "session_wall_s": [round(lengths[0], 1), round(statistics.median(lengths), 1),
+                               round(lengths[-1], 1)],
+            "trials": len(trials), "solved_share": round(float(trials[C.SUCCESS].mean()), 3),
+            "simulated_trial_s": round(simulated, 1),
+            "simulated_trial_s_per_cpu_s": round(simulated / cpu, 2)}
+
+
+def run_benchmarks(quick: bool = False, protocol: str | Path = PROTOCOL) -> dict:
+    """Issue #15's full study (12 participants, 2 workers) beside the machine readings.
+
+    ``quick``: 1 participant on 1 worker, a smoke run with no goal to meet. A protocol that
+    cannot run (a HITL-D checkpoint missing: ``hitl-study train-all`` makes them) leaves the study
+    out, saying why.
+    """
+    participants, jobs = (1, 1) if quick else (PARTICIPANTS, JOBS)
+    out: dict = {"machine": {"python_loop_10m_additions_s": python_loop_s(),
+                             "arm_physics_us_per_substep": arm_physics_us()}}
+    try:
+        study = study_speed(protocol, participants, jobs)
+    except UserInputError as exc:
+        out["study"] = {"skipped": exc.one_line()}
+        return out
+    out["study"] = study
+    if not quick:
+        out.update(goal_wall_s=GOAL_WALL_S, goal_met=study["wall_s"] <= GOAL_WALL_S)
+    return out
+
+
+__all__ = ["GOAL_WALL_S", "arm_physics_us", "python_loop_s", "run_benchmarks", "study_speed"]
