@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from hitl_study.errors import UserInputError
+from hitl_study.types import SessionStatus
 
 ROOT = Path(__file__).resolve().parents[2]
 PROTOCOL = ROOT / "protocols" / "hitl_d_user_study.yaml"
@@ -43,23 +44,21 @@ def python_loop_s(additions: int = 10_000_000, repeats: int = 3) -> float:
     return round(statistics.median(times), 3)
 
 
-def arm_physics_us(substeps: int = 2400) -> float:
-    """Microseconds per physics sub-step of the table and the arm alone, after 1 s of settling.
+def arm_physics_us(seconds: float = 10.0) -> float:
+    """Microseconds per physics sub-step of the table and the arm alone over ``seconds`` of
+    simulated time, after 1 s of settling.
 
     The part of every tick that no controller or participant changes (docs/simulation.md,
     "Where a session's time goes").
     """
-    import pybullet as p
-
     from hitl_study.sim.world import World
 
     world = World()
     try:
-        for _ in range(240):
-            p.stepSimulation(physicsClientId=world.client)
+        world.settle(1.0)
         start = time.perf_counter()
-        for _ in range(substeps):
-            p.stepSimulation(physicsClientId=world.client)
+        world.settle(seconds)  # sub-steps and nothing else, the robot holding still
+        substeps = int(seconds * world.physics_hz)  # as many as settle takes
         return round((time.perf_counter() - start) / substeps * 1e6, 1)
     finally:
         world.close()
@@ -100,7 +99,7 @@ def study_speed(protocol: str | Path, participants: int, jobs: int, seed: int = 
     simulated = float(trials[C.COMPLETION_TIME_S].sum())
     return {"protocol": str(protocol), "participants": participants, "jobs": jobs,
             "wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "cpu_share": round(cpu / wall, 2),
-            "sessions_completed": sum(s.status == "completed" for s in sessions),
+            "sessions_completed": sum(s.status == SessionStatus.COMPLETED for s in sessions),
             "session_wall_s": [round(lengths[0], 1), round(statistics.median(lengths), 1),
                                round(lengths[-1], 1)],
             "trials": len(trials), "solved_share": round(float(trials[C.SUCCESS].mean()), 3),

@@ -58,7 +58,7 @@ def test_a_protocol_that_cannot_run_is_left_out_saying_why(tmp_path):
 def test_machine_readings_grow_with_the_work():
     assert 0 < python_loop_s(additions=200_000, repeats=1) < python_loop_s(additions=2_000_000,
                                                                            repeats=1)
-    assert arm_physics_us(substeps=50) > 0
+    assert arm_physics_us(seconds=0.25) > 0
 
 
 def test_the_study_runs_only_when_named():
