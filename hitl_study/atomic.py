@@ -12,7 +12,8 @@ an empty one. Anything else is refused, so ``--out .`` can never delete a user's
 
 :func:`check_output_dir`, :func:`check_output_file` and :func:`check_replaceable` let a command
 refuse an output in the way (a file where a directory is due, a directory where a file is) with
-one line before any slow work.
+one line before any slow work. :func:`scratch_dir` is a temporary working directory that a
+killed run's successor removes in the same way.
 """
 
 from __future__ import annotations
@@ -48,14 +49,18 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+def _remove_dead_runs(parent: Path, prefix: str) -> None:
+    """Remove the directories ``parent/{prefix}{pid}-*`` whose process is gone (killed runs)."""
+    for path in parent.glob(f"{prefix}*"):
+        pid = path.name[len(prefix):].split("-", 1)[0]
+        if pid.isdigit() and not _pid_alive(int(pid)) and path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+
+
 def _remove_leftovers(target: Path) -> None:
     """Remove temporary siblings left by killed runs (their pid, in the name, is gone)."""
     for tag in (_TEMP_TAG, _OLD_TAG):
-        prefix = _sibling_prefix(target, tag)
-        for path in target.parent.glob(f"{prefix}*"):
-            pid = path.name[len(prefix):].split("-", 1)[0]
-            if pid.isdigit() and not _pid_alive(int(pid)) and path.is_dir():
-                shutil.rmtree(path, ignore_errors=True)
+        _remove_dead_runs(target.parent, _sibling_prefix(target, tag))
 
 
 def check_output_dir(path: str | Path) -> None:
@@ -273,3 +278,20 @@ def write_text_atomic(path: Path, text: str) -> None:
 def write_json_atomic(path: Path, document: Any) -> None:
     """Write JSON (indented, a final newline) as :func:`write_text_atomic` does."""
     write_text_atomic(path, json.dumps(document, indent=2) + "\n")
+
+
+@contextmanager
+def scratch_dir(prefix: str) -> Iterator[Path]:
+    """Yield a new directory under the system's temporary folder, removed when the block ends.
+
+    Its name carries this process's id (``{prefix}{pid}-XXXXXXXX``). A run killed too hard to
+    clean up (``kill -9``, a power cut) leaves its directory behind; the next run with the same
+    ``prefix`` removes it, as :func:`replace_dir_atomically` removes its hidden siblings.
+    """
+    parent = Path(tempfile.gettempdir())
+    _remove_dead_runs(parent, prefix)
+    path = Path(tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-", dir=parent))
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
+import tempfile
 
 import pytest
 
-from hitl_study.atomic import MARKER, replace_dir_atomically
+from hitl_study.atomic import MARKER, replace_dir_atomically, scratch_dir
 from hitl_study.errors import UserInputError
 
 
@@ -79,3 +83,34 @@ def test_a_place_that_cannot_be_written_is_refused_even_for_root(tmp_path):
     check_output_dir(tmp_path / "new" / "out")  # a writable parent: fine, and nothing is left
     check_replaceable(tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+_HOLD_SCRATCH = """
+import sys, time
+from hitl_study.atomic import scratch_dir
+with scratch_dir("hitl-test-") as path:
+    (path / "store.sqlite").write_bytes(b"x" * 1000)
+    print(path, flush=True)
+    time.sleep(60)
+"""
+
+
+def test_a_scratch_directory_is_removed_after_its_block_and_after_a_kill_9_by_the_next_run(
+        tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    held = subprocess.Popen([sys.executable, "-c", _HOLD_SCRATCH], stdout=subprocess.PIPE,
+                            text=True, env=env)
+    killed = tmp_path / held.stdout.readline().strip()
+    held.send_signal(signal.SIGKILL)
+    held.wait()
+    assert (killed / "store.sqlite").stat().st_size == 1000  # a kill -9 cleans nothing up
+    live = tmp_path / f"hitl-test-{os.getpid()}-other"  # a run still going: not touched
+    live.mkdir()
+    with pytest.raises(RuntimeError), scratch_dir("hitl-test-") as path:
+        assert path.parent == tmp_path and path.name.startswith(f"hitl-test-{os.getpid()}-")
+        assert not killed.exists() and live.exists()
+        (path / "a").write_text("1")
+        raise RuntimeError("the block fails")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [live.name]
+

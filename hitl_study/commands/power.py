@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import shutil
-import tempfile
+from contextlib import ExitStack
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
+from hitl_study.atomic import scratch_dir
 from hitl_study.cli import app
 from hitl_study.constants import MAX_SEED
 from hitl_study.errors import UserInputError
@@ -65,25 +65,22 @@ def power(
     from hitl_study.analysis.power_run import run_power, simulate_pilot
 
     ns = _grid(n, ctx.args)
-    label, temporary = None, None
-    if simulate is not None:
-        if pilot is not None or trials is not None:
-            raise UserInputError("--simulate makes the pilot: leave out --pilot and --trials")
-        if participants is None:
-            raise UserInputError("--simulate needs --participants N")
-        if data is None:
-            temporary = Path(tempfile.mkdtemp(prefix="hitl-power-"))
-        pilot = simulate_pilot(simulate, participants, data or temporary / "study", seed=seed,
-                               jobs=jobs, backend=backend)
-        label, include_synthetic, protocol = MODEL_BASED, True, protocol or simulate
-    try:
+    label = None
+    with ExitStack() as scratch:  # a simulated pilot without --data: removed after, or next run
+        if simulate is not None:
+            if pilot is not None or trials is not None:
+                raise UserInputError("--simulate makes the pilot: leave out --pilot and --trials")
+            if participants is None:
+                raise UserInputError("--simulate needs --participants N")
+            if data is None:
+                data = scratch.enter_context(scratch_dir("hitl-power-")) / "study"
+            pilot = simulate_pilot(simulate, participants, data, seed=seed, jobs=jobs,
+                                   backend=backend)
+            label, include_synthetic, protocol = MODEL_BASED, True, protocol or simulate
         document = run_power(out, spec=spec, pilot=pilot, trials=trials, scores=scores, ns=ns,
                              sims=sims, effect_scale=effect_scale, backend=backend, jobs=jobs,
                              address=address, seed=seed, protocol=protocol,
                              include_synthetic=include_synthetic, label=label)
-    finally:
-        if temporary is not None:
-            shutil.rmtree(temporary, ignore_errors=True)
     console = Console(stderr=True)
     if label:
         console.print(f"[bold red]{label}[/bold red]", soft_wrap=True)

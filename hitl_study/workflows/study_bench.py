@@ -11,12 +11,11 @@ has the figures measured so far.
 from __future__ import annotations
 
 import resource
-import shutil
 import statistics
-import tempfile
 import time
 from pathlib import Path
 
+from hitl_study.atomic import scratch_dir
 from hitl_study.errors import UserInputError
 from hitl_study.types import SessionStatus
 
@@ -24,6 +23,8 @@ ROOT = Path(__file__).resolve().parents[2]
 PROTOCOL = ROOT / "protocols" / "hitl_d_user_study.yaml"
 PARTICIPANTS, JOBS = 12, 2
 GOAL_WALL_S = 20 * 60.0
+#: The scratch store's folder name in ``$TMPDIR``, before the process id (atomic.scratch_dir).
+SCRATCH_PREFIX = "hitl_study_bench_"
 
 
 def _cpu_s() -> float:
@@ -85,16 +86,13 @@ def study_speed(protocol: str | Path, participants: int, jobs: int, seed: int = 
     from hitl_study.workflows.simulation import simulate_study
 
     validate_protocol(protocol, checkpoints=PolicyCheckpoints())  # a missing checkpoint: now
-    scratch = Path(tempfile.mkdtemp(prefix="hitl_study_bench_"))
-    try:
+    with scratch_dir(SCRATCH_PREFIX) as scratch:
         cpu0, start = _cpu_s(), time.perf_counter()
         sessions = simulate_study(protocol, scratch / "data", participants, seed=seed, jobs=jobs,
                                   show_progress=True)
         wall, cpu = time.perf_counter() - start, _cpu_s() - cpu0
         with Store.existing(scratch / "data") as store:
             trials = trials_table(store)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
     lengths = sorted(s.seconds for s in sessions)
     simulated = float(trials[C.COMPLETION_TIME_S].sum())
     return {"protocol": str(protocol), "participants": participants, "jobs": jobs,

@@ -4,6 +4,7 @@ a model-based estimate. Runs the simulator (a few short trials)."""
 from __future__ import annotations
 
 import json
+import tempfile
 
 import pytest
 
@@ -41,6 +42,20 @@ def test_simulate_then_power_is_a_model_based_estimate(tmp_path):
     assert {r["measure"] for r in document["power"]} >= {"completion_time", "success"}
     assert "model-based estimate" in (out / "power.html").read_text(encoding="utf-8")
     assert (tmp_path / "study" / "export" / "trials.csv").is_file()
+
+
+def test_without_data_the_simulated_pilot_is_kept_in_a_scratch_directory_removed_after(
+        tmp_path, monkeypatch):
+    protocol = tmp_path / "tiny.yaml"
+    protocol.write_text(PROTOCOL, encoding="utf-8")
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    out = tmp_path / "power"
+    assert run_cli("power", "--simulate", protocol, "--participants", "2", "--n", "4",
+                   "--sims", "20", "--out", out) == 0
+    assert json.loads((out / "power.json").read_text(encoding="utf-8"))["design"]["n_pilot"] == 2
+    assert not list(scratch.glob("hitl-power-*"))  # the scene's URDF file may stay
 
 
 def test_simulate_needs_participants(tmp_path, capsys):
