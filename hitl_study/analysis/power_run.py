@@ -122,6 +122,29 @@ def load_pilot(spec: AnalysisSpec, spec_path, pilot=None, trials=None, scores=No
     return tables, excluded
 
 
+def check_power_run(out: str | Path, spec: str | Path | None = None, ns=DEFAULT_NS,
+                    sims: int = 1000, effect_scale: float = 1.0, backend: str = "local",
+                    address: str | None = None, protocol=None) -> tuple[list[int], AnalysisSpec]:
+    """Refuse (``UserInputError``) what :func:`run_power` cannot use, before any work is done.
+
+    ``power --simulate`` calls it before simulating the pilot, so that a bad ``--out`` or spec
+    is refused before minutes of simulation and before anything is written to ``--data``.
+
+    Returns
+    -------
+    tuple
+        The sorted distinct study sizes and the analysis spec.
+    """
+    from hitl_study.workflows.backends import check_backend
+
+    ns = sorted(set(int(n) for n in ns))
+    check_grid(ns, sims, effect_scale)
+    check_backend(backend, address)
+    analysis_spec = resolve_spec(spec, protocol)
+    check_replaceable(out, legacy_markers=(N.POWER_JSON,))
+    return ns, analysis_spec
+
+
 def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trials=None,
               scores=None, ns=DEFAULT_NS, sims: int = 1000, effect_scale: float = 1.0,
               backend: str = "local", jobs: int = 1, address: str | None = None, seed: int = 0,
@@ -163,13 +186,10 @@ def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trial
         and ``smallest_n``.
     """
     from hitl_study.analysis.power_report import write_power_outputs
-    from hitl_study.workflows.backends import check_backend, run_units
+    from hitl_study.workflows.backends import run_units
 
-    ns = sorted(set(int(n) for n in ns))
-    check_grid(ns, sims, effect_scale)
-    check_backend(backend, address)
-    analysis_spec = resolve_spec(spec, protocol)
-    check_replaceable(out, legacy_markers=(N.POWER_JSON,))
+    ns, analysis_spec = check_power_run(out, spec, ns, sims, effect_scale, backend, address,
+                                        protocol)
     tables, excluded = load_pilot(analysis_spec, spec, pilot, trials, scores, include_synthetic)
     _check_fast_path(analysis_spec, tables, spec)
     methods, tasks, scheme, scheme_seed = _design(tables, analysis_spec, protocol)
@@ -188,7 +208,7 @@ def run_power(out: str | Path, spec: str | Path | None = None, pilot=None, trial
 
 
 def simulate_pilot(protocol: str | Path, participants: int, data: str | Path, seed: int = 0,
-                   jobs: int = 1, backend: str = "local") -> Path:
+                   jobs: int = 1, backend: str = "local", address: str | None = None) -> Path:
     """Run ``participants`` simulated participants of ``protocol`` into ``data`` and export them.
 
     Returns
@@ -202,7 +222,8 @@ def simulate_pilot(protocol: str | Path, participants: int, data: str | Path, se
     from hitl_study.workflows.simulation import simulate_study
 
     validate_protocol(protocol, checkpoints=PolicyCheckpoints())
-    simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend)
+    simulate_study(protocol, data, participants, seed=seed, jobs=jobs, backend=backend,
+                   address=address)
     export = Path(data) / "export"
     export_study(data, export)
     return export

@@ -62,7 +62,7 @@ def power(
     (docs/power.md).
     """
     from hitl_study.analysis.power_report import MODEL_BASED
-    from hitl_study.analysis.power_run import run_power, simulate_pilot
+    from hitl_study.analysis.power_run import check_power_run, run_power, simulate_pilot
 
     ns = _grid(n, ctx.args)
     label = None
@@ -72,11 +72,13 @@ def power(
                 raise UserInputError("--simulate makes the pilot: leave out --pilot and --trials")
             if participants is None:
                 raise UserInputError("--simulate needs --participants N")
+            protocol = protocol or simulate
+            check_power_run(out, spec, ns, sims, effect_scale, backend, address, protocol)
             if data is None:
                 data = scratch.enter_context(scratch_dir("hitl-power-")) / "study"
             pilot = simulate_pilot(simulate, participants, data, seed=seed, jobs=jobs,
-                                   backend=backend)
-            label, include_synthetic, protocol = MODEL_BASED, True, protocol or simulate
+                                   backend=backend, address=address)
+            label, include_synthetic = MODEL_BASED, True
         document = run_power(out, spec=spec, pilot=pilot, trials=trials, scores=scores, ns=ns,
                              sims=sims, effect_scale=effect_scale, backend=backend, jobs=jobs,
                              address=address, seed=seed, protocol=protocol,

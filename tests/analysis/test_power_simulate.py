@@ -4,6 +4,7 @@ a model-based estimate. Runs the simulator (a few short trials)."""
 from __future__ import annotations
 
 import json
+import socket
 import tempfile
 
 import pytest
@@ -63,3 +64,28 @@ def test_simulate_needs_participants(tmp_path, capsys):
     protocol.write_text(PROTOCOL, encoding="utf-8")
     assert run_cli("power", "--simulate", protocol, "--out", tmp_path / "o") == 2
     assert capsys.readouterr().err.strip() == "error: --simulate needs --participants N"
+
+
+def _free_address() -> str:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return f"127.0.0.1:{probe.getsockname()[1]}"
+
+
+@pytest.mark.parametrize("bad, says", [
+    (("--out", "{tmp}/a_file"), "exists and is not a directory"),
+    (("--out", "{tmp}/out", "--spec", "{tmp}/no_spec.yaml"), "no_spec.yaml"),
+    (("--out", "{tmp}/out", "--backend", "ray", "--address", "{free}"), "nothing answers there"),
+])
+def test_what_the_power_run_cannot_use_is_refused_before_the_pilot_is_simulated(
+        tmp_path, capsys, bad, says):
+    protocol = tmp_path / "tiny.yaml"
+    protocol.write_text(PROTOCOL, encoding="utf-8")
+    (tmp_path / "a_file").write_text("not a directory")
+    args = [a.format(tmp=tmp_path, free=_free_address()) for a in bad]
+    assert run_cli("power", "--simulate", protocol, "--participants", "2", "--data",
+                   tmp_path / "study", "--n", "4", "--sims", "20", *args) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and says in lines[0], lines
+    assert not (tmp_path / "study").exists()  # nothing simulated, nothing written
+
