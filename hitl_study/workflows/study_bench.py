@@ -65,6 +65,21 @@ def arm_physics_us(seconds: float = 10.0) -> float:
         world.close()
 
 
+def machine_readings() -> dict:
+    """The machine's speed now: the Python loop, the bare arm's sub-step and a 10 s Cartesian
+    trial of the bench's simulated participant (``trials`` section's case, real-time factor).
+
+    The study bench takes them before and after the study: on a shared machine the speed drifts
+    within a run (docs/simulation.md, "A full simulated study").
+    """
+    from hitl_study.workflows.bench import trial_speed
+
+    return {"python_loop_10m_additions_s": python_loop_s(),
+            "arm_physics_us_per_substep": arm_physics_us(),
+            "cartesian_10s_real_time_factor":
+                trial_speed("cartesian", {}, 10.0)["real_time_factor"]}
+
+
 def study_speed(protocol: str | Path, participants: int, jobs: int, seed: int = 0) -> dict:
     """Simulate ``participants`` sessions of ``protocol`` on ``jobs`` local workers and time them.
 
@@ -106,24 +121,26 @@ def study_speed(protocol: str | Path, participants: int, jobs: int, seed: int = 
 
 
 def run_benchmarks(quick: bool = False, protocol: str | Path = PROTOCOL) -> dict:
-    """Issue #15's full study (12 participants, 2 workers) beside the machine readings.
+    """Issue #15's full study (12 participants, 2 workers) between two sets of machine readings
+    (``machine.before`` and ``machine.after``; only ``before`` when the study cannot run).
 
     ``quick``: 1 participant on 1 worker, a smoke run with no goal to meet. A protocol that
     cannot run (a HITL-D checkpoint missing: ``hitl-study train-all`` makes them) leaves the study
     out, saying why.
     """
     participants, jobs = (1, 1) if quick else (PARTICIPANTS, JOBS)
-    out: dict = {"machine": {"python_loop_10m_additions_s": python_loop_s(),
-                             "arm_physics_us_per_substep": arm_physics_us()}}
+    out: dict = {"machine": {"before": machine_readings()}}
     try:
         study = study_speed(protocol, participants, jobs)
     except UserInputError as exc:
         out["study"] = {"skipped": exc.one_line()}
         return out
+    out["machine"]["after"] = machine_readings()
     out["study"] = study
     if not quick:
         out.update(goal_wall_s=GOAL_WALL_S, goal_met=study["wall_s"] <= GOAL_WALL_S)
     return out
 
 
-__all__ = ["GOAL_WALL_S", "arm_physics_us", "python_loop_s", "run_benchmarks", "study_speed"]
+__all__ = ["GOAL_WALL_S", "arm_physics_us", "machine_readings", "python_loop_s", "run_benchmarks",
+           "study_speed"]

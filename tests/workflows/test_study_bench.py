@@ -51,8 +51,17 @@ def test_a_protocol_that_cannot_run_is_left_out_saying_why(tmp_path):
     out = run_benchmarks(quick=True, protocol=bad)
     assert "missing.pt" in out["study"]["skipped"]
     assert "goal_met" not in out
-    assert out["machine"]["python_loop_10m_additions_s"] > 0
-    assert 0 < out["machine"]["arm_physics_us_per_substep"] < 10_000
+    assert set(out["machine"]) == {"before"}  # nothing ran that "after" would compare with
+
+
+def test_the_quick_study_lies_between_two_sets_of_machine_readings(protocol):
+    out = run_benchmarks(quick=True, protocol=protocol)
+    assert out["study"]["sessions_completed"] == 1 and "goal_met" not in out
+    for when in ("before", "after"):
+        readings = out["machine"][when]
+        assert readings["python_loop_10m_additions_s"] > 0
+        assert 0 < readings["arm_physics_us_per_substep"] < 10_000
+        assert readings["cartesian_10s_real_time_factor"] > 0
 
 
 def test_machine_readings_grow_with_the_work():
