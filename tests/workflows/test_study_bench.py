@@ -11,7 +11,8 @@ from hitl_study.errors import UserInputError
 from hitl_study.study.export import trials_table
 from hitl_study.study.store import Store
 from hitl_study.workflows.simulation import simulate_study
-from hitl_study.workflows.study_bench import arm_physics_us, python_loop_s, run_benchmarks, study_speed
+from hitl_study.workflows.study_bench import (SCRATCH_PREFIX, arm_physics_us, python_loop_s,
+                                              run_benchmarks, study_speed)
 
 from tests.workflows.small_protocol import PROTOCOL_TEXT
 
@@ -29,7 +30,7 @@ def test_the_study_is_timed_and_its_trials_are_those_of_a_plain_run(protocol, tm
     monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     speed = study_speed(protocol, participants=2, jobs=1, seed=4)
     # the scratch store is removed (the URDF the scene writes to the temporary folder stays)
-    assert not list(scratch.glob("hitl_study_bench_*"))
+    assert not list(scratch.glob(f"{SCRATCH_PREFIX}*"))
     assert speed["sessions_completed"] == 2 and speed["trials"] == 4  # 2 methods x 1 trial each
     low, middle, high = speed["session_wall_s"]
     assert 0 < low <= middle <= high <= speed["wall_s"]
