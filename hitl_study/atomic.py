@@ -284,9 +284,10 @@ def write_json_atomic(path: Path, document: Any) -> None:
 def scratch_dir(prefix: str) -> Iterator[Path]:
     """Yield a new directory under the system's temporary folder, removed when the block ends.
 
-    Its name carries this process's id (``{prefix}{pid}-XXXXXXXX``). A run killed too hard to
-    clean up (``kill -9``, a power cut) leaves its directory behind; the next run with the same
-    ``prefix`` removes it, as :func:`replace_dir_atomically` removes its hidden siblings.
+    Its name is ``prefix``, this process's id, a hyphen and random characters. A run killed
+    too hard to clean up (``kill -9``, a power cut) leaves its directory behind; the next run
+    with the same ``prefix`` removes it, as :func:`replace_dir_atomically` removes its hidden
+    siblings.
     """
     parent = Path(tempfile.gettempdir())
     _remove_dead_runs(parent, prefix)
