@@ -1,11 +1,12 @@
-"""Speed of a whole simulated study, with a reading of the machine's speed beside it.
+"""Speed of a whole simulated study, with readings of the machine's speed around it.
 
 Bench section ``study`` (opt-in: ``hitl-study bench --only study``): issue #15's case, the
 stage-1 protocol with 12 simulated participants on 2 local workers (goal: 20 min wall on 2
-cores), run into a scratch store that is removed afterwards. Two machine readings go with it,
-so that runs on different machines (or one machine on different days) can be compared: a pure
-Python loop and PyBullet's step of the bare arm. docs/simulation.md ("A full simulated study")
-has the figures measured so far.
+cores), run into a scratch store that is removed afterwards. Readings of the machine's speed
+are taken before and after it (:func:`machine_readings`: a pure Python loop, PyBullet's step of
+the bare arm, a short Cartesian trial), so that runs on different machines (or one machine on
+different days) can be compared. docs/simulation.md ("A full simulated study") has the figures
+measured so far.
 """
 
 from __future__ import annotations
