@@ -86,7 +86,7 @@ def test_a_place_that_cannot_be_written_is_refused_even_for_root(tmp_path):
 
 
 _HOLD_SCRATCH = """
-import sys, time
+import time
 from hitl_study.atomic import scratch_dir
 with scratch_dir("hitl-test-") as path:
     (path / "store.sqlite").write_bytes(b"x" * 1000)
